@@ -1,0 +1,37 @@
+# Project-wide target helpers: warnings and sanitizers are attached per target through the
+# interface library trustfly::options, never through global CMAKE_CXX_FLAGS.
+include_guard(GLOBAL)
+
+add_library(trustfly_options INTERFACE)
+add_library(trustfly::options ALIAS trustfly_options)
+target_compile_options(trustfly_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local
+                                                  -Wnon-virtual-dtor)
+if(TRUSTFLY_WERROR)
+  target_compile_options(trustfly_options INTERFACE -Werror)
+endif()
+if(TRUSTFLY_SANITIZE)
+  target_compile_options(trustfly_options INTERFACE -fsanitize=${TRUSTFLY_SANITIZE}
+                                                    -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(trustfly_options INTERFACE -fsanitize=${TRUSTFLY_SANITIZE})
+endif()
+
+# trustfly_add_gtest(NAME name SOURCES a.cpp b.cpp LIBS lib... LABELS unit|integration|system
+#                    [TIMEOUT seconds])
+# One executable per test file group; every GoogleTest case becomes its own CTest test carrying
+# the label, so `ctest -L unit` runs the fast ones.
+include(GoogleTest)
+function(trustfly_add_gtest)
+  cmake_parse_arguments(ARG "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT ARG_LABELS)
+    message(FATAL_ERROR "trustfly_add_gtest(${ARG_NAME}): LABELS (unit|integration|system) required")
+  endif()
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 120)
+  endif()
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main
+                                            trustfly::options)
+  gtest_discover_tests(${ARG_NAME}
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+    DISCOVERY_TIMEOUT 60)
+endfunction()

@@ -1,0 +1,9 @@
+# trustfly_common: maths shared by every core (trajectory, distance-field interface, config).
+# No DDS here; common/dds is a separate library.
+add_library(trustfly_common
+  src/trajectory.cpp
+  src/config.cpp
+)
+add_library(trustfly::common ALIAS trustfly_common)
+target_include_directories(trustfly_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(trustfly_common PUBLIC Eigen3::Eigen yaml-cpp PRIVATE trustfly::options)

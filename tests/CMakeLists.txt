@@ -1,0 +1,16 @@
+# Test tree: unit/ (cores, seconds), integration/ (processes over DDS), system/ (missions).
+# Every subfolder that exists is added; each declares its tests with trustfly_add_gtest(... LABELS).
+foreach(kind unit integration system)
+  file(GLOB _dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/${kind}/*)
+  foreach(_dir ${_dirs})
+    if(IS_DIRECTORY ${_dir} AND EXISTS ${_dir}/CMakeLists.txt)
+      get_filename_component(_name ${_dir} NAME)
+      if(_name STREQUAL "dds" OR _name MATCHES "_dds$")
+        if(NOT TRUSTFLY_BUILD_DDS)
+          continue()
+        endif()
+      endif()
+      add_subdirectory(${_dir} ${CMAKE_CURRENT_BINARY_DIR}/${kind}/${_name})
+    endif()
+  endforeach()
+endforeach()

@@ -1,0 +1,4 @@
+trustfly_add_gtest(NAME test_common
+  SOURCES test_trajectory.cpp test_config.cpp
+  LIBS trustfly::common
+  LABELS unit)
