@@ -16,12 +16,13 @@ if(TRUSTFLY_SANITIZE)
 endif()
 
 # trustfly_add_gtest(NAME name SOURCES a.cpp b.cpp LIBS lib... LABELS unit|integration|system
-#                    [TIMEOUT seconds])
+#                    [TIMEOUT seconds] [DDS])
 # One executable per test file group; every GoogleTest case becomes its own CTest test carrying
-# the label, so `ctest -L unit` runs the fast ones.
+# the label, so `ctest -L unit` runs the fast ones. DDS tests take the "dds" resource lock: they
+# share one domain and must not see each other's participants, so they never run concurrently.
 include(GoogleTest)
 function(trustfly_add_gtest)
-  cmake_parse_arguments(ARG "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "DDS" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   if(NOT ARG_LABELS)
     message(FATAL_ERROR "trustfly_add_gtest(${ARG_NAME}): LABELS (unit|integration|system) required")
   endif()
@@ -31,7 +32,11 @@ function(trustfly_add_gtest)
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main
                                             trustfly::options)
+  set(extra "")
+  if(ARG_DDS)
+    set(extra RESOURCE_LOCK dds)
+  endif()
   gtest_discover_tests(${ARG_NAME}
-    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT} ${extra}
     DISCOVERY_TIMEOUT 60)
 endfunction()

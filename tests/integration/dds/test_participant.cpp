@@ -1,0 +1,125 @@
+// The project's participants: localhost-only transports by default, profile selection from the
+// environment, named-profile errors, and the zero-copy path refusing unsuitable types.
+#include "trustfly/dds/endpoint.hpp"
+#include "trustfly_test_msgs/msg/KeyedSamplePubSubTypes.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+namespace trustfly::dds {
+namespace {
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const DdsError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    value ? setenv(name, value, 1) : unsetenv(name);
+  }
+  ~ScopedEnv() { old_.empty() ? unsetenv(name_) : setenv(name_, old_.c_str(), 1); }
+
+ private:
+  const char* name_;
+  std::string old_;
+};
+
+TEST(Participant, DefaultIsLocalhostOnlyWithSharedMemory) {
+  ScopedEnv a("TRUSTFLY_DDS_NETWORK", nullptr);
+  ScopedEnv b("TRUSTFLY_DDS_PARTICIPANT_PROFILE", nullptr);
+  Participant p;
+  EXPECT_EQ(p.profile(), "trustfly_localhost");
+  // The effective QoS, not the file: a misspelt XML tag would silently fall back to defaults.
+  EXPECT_EQ(p.transportSummary(), "builtin=0 user=[SHM,UDPv4(127.0.0.1)]");
+}
+
+TEST(Participant, EnvironmentSelectsTheNetworkMode) {
+  ScopedEnv b("TRUSTFLY_DDS_PARTICIPANT_PROFILE", nullptr);
+  {
+    ScopedEnv n("TRUSTFLY_DDS_NETWORK", "multihost");
+    ScopedEnv l("ROS_LOCALHOST_ONLY", nullptr);
+    EXPECT_EQ(participantProfileFromEnvironment(), "trustfly_multihost");
+  }
+  {
+    ScopedEnv n("TRUSTFLY_DDS_NETWORK", "multihost");
+    ScopedEnv l("ROS_LOCALHOST_ONLY", "1");
+    EXPECT_EQ(participantProfileFromEnvironment(), "trustfly_localhost");
+  }
+  {
+    ScopedEnv n("TRUSTFLY_DDS_NETWORK", "everywhere");
+    EXPECT_NE(errorOf([] { participantProfileFromEnvironment(); }).find("everywhere"),
+              std::string::npos);
+  }
+}
+
+TEST(Participant, UnknownProfileNamesAreErrorsNamingThem) {
+  EXPECT_NE(errorOf([] {
+              ParticipantOptions o;
+              o.participant_profile = "no_such_participant";
+              Participant p(o);
+            }).find("unknown QoS profile 'no_such_participant'"),
+            std::string::npos);
+  Participant p;
+  EXPECT_NE(errorOf([&] { p.writerQos("state_strem_writer"); })
+                .find("unknown QoS profile 'state_strem_writer'"),
+            std::string::npos);
+  EXPECT_NE(errorOf([&] {
+              Writer<trustfly_msgs::msg::VehicleStatePubSubType> w(p, topics::kVehicleState,
+                                                                   "typo_writer");
+            }).find("typo_writer"),
+            std::string::npos);
+  EXPECT_NE(errorOf([] { loadProfiles("/nonexistent/profiles.xml"); }).find("/nonexistent"),
+            std::string::npos);
+}
+
+TEST(Participant, TwoLocalhostParticipantsDiscoverAndExchange) {
+  Participant a(trustfly::dds::ParticipantOptions::named("a"));
+  Participant b(trustfly::dds::ParticipantOptions::named("b"));
+  Writer<trustfly_msgs::msg::VehicleStatePubSubType> writer(a, topics::kVehicleState);
+  Reader<trustfly_msgs::msg::VehicleStatePubSubType> reader(b, topics::kVehicleState);
+  ASSERT_TRUE(writer.waitForMatched(1, 10.0));
+  ASSERT_TRUE(reader.waitForMatched(1, 10.0));
+  trustfly_msgs::msg::VehicleState s;
+  s.sequence_number(42);
+  s.position().x(1.25);
+  s.yaw(0.5);
+  ASSERT_TRUE(writer.write(s));
+  ASSERT_TRUE(reader.waitForData(0, 5.0));
+  const auto got = reader.latest();
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->sequence_number(), 42u);
+  EXPECT_DOUBLE_EQ(got->position().x(), 1.25);
+  EXPECT_DOUBLE_EQ(got->yaw(), 0.5);
+}
+
+TEST(ZeroCopy, RefusesNonPlainType) {
+  Participant p;
+  const TopicSpec<trustfly_msgs::msg::TrajectoryPubSubType> spec{
+      "/trustfly/test/trajectory_zero_copy", "bulk_zero_copy", true, "", ""};
+  const std::string err = errorOf([&] { Writer<trustfly_msgs::msg::TrajectoryPubSubType> w(p, spec); });
+  EXPECT_NE(err.find("plain"), std::string::npos) << err;
+  EXPECT_NE(err.find("Trajectory_"), std::string::npos) << err;
+  const std::string err_reader =
+      errorOf([&] { Reader<trustfly_msgs::msg::TrajectoryPubSubType> r(p, spec); });
+  EXPECT_NE(err_reader.find("plain"), std::string::npos) << err_reader;
+}
+
+TEST(ZeroCopy, RefusesKeyedType) {
+  Participant p;
+  const TopicSpec<trustfly_test_msgs::msg::KeyedSamplePubSubType> spec{
+      "/trustfly/test/keyed", "bulk_zero_copy", true, "", ""};
+  const std::string err =
+      errorOf([&] { Writer<trustfly_test_msgs::msg::KeyedSamplePubSubType> w(p, spec); });
+  EXPECT_NE(err.find("key"), std::string::npos) << err;
+}
+
+}  // namespace
+}  // namespace trustfly::dds
