@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Issue: DDS stays on loopback by default. Runs the two-process zero-copy exchange inside a
+# namespace with a fake outside interface and counts UDP packets on its far end:
+#   localhost-only profile (the default)  -> the exchange passes and ZERO packets leave;
+#   vendor default transports (multihost) -> packets DO leave, proving the watch can fail.
+# usage: loopback_only_test.sh TEST_BINARY
+set -uo pipefail
+bin=$1
+here=$(cd "$(dirname "$0")" && pwd)
+netns_run="$here/../../tools/netns_run.sh"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+filter='--gtest_filter=ZeroCopy.TwoProcessesShareLocalEsdfInPlace:Participant.TwoLocalhostParticipantsDiscoverAndExchange'
+
+count() { tcpdump -r "$1" -n 2>/dev/null | wc -l; }
+
+env -u TRUSTFLY_DDS_NETWORK -u TRUSTFLY_DDS_PARTICIPANT_PROFILE \
+  "$netns_run" --watch "$work/localhost.pcap" -- "$bin" "$filter" > "$work/localhost.log" 2>&1
+rc=$?
+if [[ $rc -eq 77 ]]; then echo "SKIP: needs root, ip and tcpdump"; exit 77; fi
+leaked=$(count "$work/localhost.pcap")
+echo "localhost-only profile: exchange rc=$rc, UDP packets on the outside interface: $leaked"
+if [[ $rc -ne 0 ]]; then cat "$work/localhost.log"; fi
+
+env -u ROS_LOCALHOST_ONLY TRUSTFLY_DDS_NETWORK=multihost \
+  "$netns_run" --watch "$work/vendor.pcap" -- "$bin" \
+  '--gtest_filter=Participant.TwoLocalhostParticipantsDiscoverAndExchange' > "$work/vendor.log" 2>&1
+vendor=$(count "$work/vendor.pcap")
+echo "vendor default transports: UDP packets on the outside interface: $vendor"
+
+fail=0
+[[ $rc -eq 0 ]] || { echo "FAIL: exchange did not pass with the localhost-only profile"; fail=1; }
+[[ $leaked -eq 0 ]] || { echo "FAIL: $leaked packets left loopback"; tcpdump -r "$work/localhost.pcap" -n | head; fail=1; }
+[[ $vendor -gt 0 ]] || { echo "FAIL: the watch saw nothing from vendor defaults (test cannot fail)"; fail=1; }
+[[ $fail -eq 0 ]] && echo "loopback-only: 1 passed, 0 failed" || echo "loopback-only: 0 passed, 1 failed"
+exit $fail
