@@ -111,20 +111,29 @@ class Writer {
   eprosima::fastdds::dds::DataWriter* writer_{nullptr};
 };
 
+// How a Reader's listener hands data over.
+enum class ReadMode {
+  kDefault,  // kLoaned for zero-copy topics, kLatest otherwise
+  kLatest,   // the listener takes each sample: latest() and the callback see a copy
+  kLoaned,   // the listener only counts; the owner reads in place with takeLoaned()
+};
+
 template <typename PubSubT>
 class Reader : public eprosima::fastdds::dds::DataReaderListener {
  public:
   using Message = typename PubSubT::type;
   using Callback = std::function<void(const Message&)>;
 
-  // on_sample runs on the DDS thread for copy topics: it must only hand the data over.
+  // on_sample runs on the DDS thread (kLatest mode): it must only hand the data over.
   Reader(Participant& participant, const TopicSpec<PubSubT>& spec, Callback on_sample = {},
-         std::string profile = "")
+         std::string profile = "", ReadMode mode = ReadMode::kDefault)
       : spec_(spec), on_sample_(std::move(on_sample)) {
     auto* type = new PubSubT();
     if (spec.zero_copy) {
       detail::checkZeroCopyCapable(spec.ddsName(), type);
-    } else {
+    }
+    loaned_ = mode == ReadMode::kLoaned || (mode == ReadMode::kDefault && spec.zero_copy);
+    if (!loaned_) {
       scratch_ = std::make_unique<Message>();
     }
     topic_ = participant.topic(spec.ddsName(), type);
@@ -159,8 +168,8 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     return *latest_;
   }
 
-  // Zero-copy topics: calls fn(const Message&) on every valid sample available, in place in the
-  // shared pool, then returns the loan. Returns the number of samples passed to fn.
+  // kLoaned mode: calls fn(const Message&) on every valid sample available, in place (in the
+  // writer's shared pool over data sharing, else in the reader's history), then returns the loan. Returns the number of samples passed to fn.
   template <typename F>
   size_t takeLoaned(F&& fn) {
     eprosima::fastdds::dds::LoanableSequence<Message> data;
@@ -193,7 +202,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   eprosima::fastdds::dds::DataReader* raw() const { return reader_; }
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
-    if (spec_.zero_copy) {
+    if (loaned_) {
       std::lock_guard<std::mutex> lock(mutex_);
       received_.fetch_add(1);
       cv_.notify_all();
@@ -227,6 +236,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
  private:
   TopicSpec<PubSubT> spec_;
   Callback on_sample_;
+  bool loaned_{false};
   eprosima::fastdds::dds::Topic* topic_{nullptr};
   eprosima::fastdds::dds::Subscriber* subscriber_{nullptr};
   eprosima::fastdds::dds::DataReader* reader_{nullptr};
