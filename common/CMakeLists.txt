@@ -3,6 +3,7 @@
 add_library(trustfly_common
   src/trajectory.cpp
   src/config.cpp
+  src/esdf_view.cpp
 )
 add_library(trustfly::common ALIAS trustfly_common)
 target_include_directories(trustfly_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -5,10 +5,11 @@ add_library(trustfly_dds
   src/participant.cpp
   src/endpoint.cpp
   src/topics.cpp
+  src/convert.cpp
 )
 add_library(trustfly::dds ALIAS trustfly_dds)
 target_include_directories(trustfly_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(trustfly_dds PUBLIC trustfly::msgs fastrtps Threads::Threads
+target_link_libraries(trustfly_dds PUBLIC trustfly::msgs trustfly::common fastrtps Threads::Threads
                                    PRIVATE trustfly::options)
 target_compile_definitions(trustfly_dds PRIVATE
   TRUSTFLY_DEFAULT_QOS_PROFILES="${PROJECT_SOURCE_DIR}/orchestration/qos/profiles.xml")

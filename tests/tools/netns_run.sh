@@ -53,11 +53,16 @@ if [[ $lo_route -eq 1 ]]; then ip -n "$host" route add 224.0.0.0/4 dev lo; fi
 if [[ -n $pcap ]]; then
   ip netns exec "$far" tcpdump -i "${tag}f" -n -U -w "$pcap" udp 2>/dev/null &
   dump_pid=$!
-  sleep 1
+  # Wait until tcpdump has opened the interface and written the pcap header (slow under load).
+  for _ in $(seq 100); do
+    [[ -s $pcap ]] && break
+    sleep 0.05
+  done
+  sleep 0.3
 fi
 set +e
 ip netns exec "$host" "$@"
 rc=$?
 set -e
-sleep 0.5
+sleep 1
 exit $rc

@@ -22,10 +22,15 @@ leaked=$(count "$work/localhost.pcap")
 echo "localhost-only profile: exchange rc=$rc, UDP packets on the outside interface: $leaked"
 if [[ $rc -ne 0 ]]; then cat "$work/localhost.log"; fi
 
-env -u ROS_LOCALHOST_ONLY TRUSTFLY_DDS_NETWORK=multihost \
-  "$netns_run" --watch "$work/vendor.pcap" -- "$bin" \
-  '--gtest_filter=Participant.TwoLocalhostParticipantsDiscoverAndExchange' > "$work/vendor.log" 2>&1
-vendor=$(count "$work/vendor.pcap")
+# The same exchange with vendor-default transports; a loaded machine may need a second try
+# before the first announcements go out while tcpdump is listening.
+vendor=0
+for attempt in 1 2 3; do
+  env -u ROS_LOCALHOST_ONLY TRUSTFLY_DDS_NETWORK=multihost \
+    "$netns_run" --watch "$work/vendor.pcap" -- "$bin" "$filter" > "$work/vendor.log" 2>&1
+  vendor=$(count "$work/vendor.pcap")
+  [[ $vendor -gt 0 ]] && break
+done
 echo "vendor default transports: UDP packets on the outside interface: $vendor"
 
 fail=0

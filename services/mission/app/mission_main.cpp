@@ -1,0 +1,106 @@
+// trustfly-mission: one batch flight (all cores in this process, deterministic).
+//   trustfly-mission [--forest sparse|medium|dense] [--method trust-aware|trust-unaware]
+//                    [--pilot N] [--seed S] [--out DIR] [--root REPO] [--no-timeline] [--quiet]
+// Writes DIR/metrics.json, DIR/timeline.csv, DIR/forest.csv and prints a one-screen summary.
+#include "trustfly/common/config.hpp"
+#include "trustfly/mission/mission.hpp"
+
+#include <sys/stat.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+namespace {
+
+void usage() {
+  std::fprintf(stderr,
+               "usage: trustfly-mission [--forest sparse|medium|dense] "
+               "[--method trust-aware|trust-unaware] [--pilot N] [--seed S] [--out DIR] "
+               "[--root REPO] [--no-timeline] [--quiet]\n");
+}
+
+bool makeDirs(const std::string& path) {
+  std::string partial;
+  for (size_t i = 0; i <= path.size(); ++i) {
+    if (i == path.size() || path[i] == '/') {
+      if (!partial.empty()) mkdir(partial.c_str(), 0755);
+    }
+    if (i < path.size()) partial += path[i];
+  }
+  struct stat st {};
+  return stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  trustfly::mission::MissionSetup setup;
+  std::string out, root = TRUSTFLY_SOURCE_ROOT;
+  bool quiet = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "trustfly-mission: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    try {
+      if (a == "--forest") setup.id.forest = value();
+      else if (a == "--method") setup.id.method = value();
+      else if (a == "--pilot") setup.id.pilot = std::stoi(value());
+      else if (a == "--seed") setup.id.seed = std::stoull(value());
+      else if (a == "--out") out = value();
+      else if (a == "--root") root = value();
+      else if (a == "--no-timeline") setup.keep_timeline = false;
+      else if (a == "--quiet") quiet = true;
+      else if (a == "--help" || a == "-h") { usage(); return 0; }
+      else { std::fprintf(stderr, "trustfly-mission: unknown argument '%s'\n", a.c_str()); usage(); return 2; }
+    } catch (const std::exception&) {
+      std::fprintf(stderr, "trustfly-mission: bad value for %s\n", a.c_str());
+      return 2;
+    }
+  }
+  try {
+    trustfly::mission::parseMethod(setup.id.method);
+    const trustfly::mission::MissionConfigs configs = trustfly::mission::loadMissionConfigs(root);
+    const auto t0 = std::chrono::steady_clock::now();
+    const trustfly::mission::MissionResult r = trustfly::mission::runBatchMission(setup, configs);
+    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!out.empty()) {
+      if (!makeDirs(out)) {
+        std::fprintf(stderr, "trustfly-mission: cannot create %s\n", out.c_str());
+        return 1;
+      }
+      trustfly::mission::writeMetricsJson(out + "/metrics.json", r.metrics);
+      trustfly::mission::writeForestCsv(out + "/forest.csv", r.world);
+      if (setup.keep_timeline) trustfly::mission::writeTimelineCsv(out + "/timeline.csv", r.timeline);
+    }
+    const auto& m = r.metrics;
+    if (!quiet) {
+      std::printf(
+          "trustfly mission: %s forest, %s, pilot %d, seed %llu\n"
+          "  goal reached      %s\n  collisions        %llu\n  distance          %.2f m\n"
+          "  duration          %.2f s\n  average velocity  %.2f m/s\n  jerk integral     %.2f\n"
+          "  operator inputs   %llu\n  average trust     %.3f\n  min clearance     %.3f m\n"
+          "  planner cycle     p50 %.2f ms, p99 %.2f ms (%llu cycles, %llu primitive / %llu brake "
+          "fallbacks)\n  wall time         %.1f s (%.1fx real time)\n",
+          m.id.forest.c_str(), m.id.method.c_str(), m.id.pilot, (unsigned long long)m.id.seed,
+          m.reached_goal ? "yes" : "NO", (unsigned long long)m.collisions, m.distance_m,
+          m.duration_s, m.avg_velocity_mps, m.jerk_integral, (unsigned long long)m.num_inputs,
+          m.avg_trust, m.min_clearance_m, m.planner_cycle_ms_p50, m.planner_cycle_ms_p99,
+          (unsigned long long)m.planner_cycles, (unsigned long long)m.fallback_primitive,
+          (unsigned long long)m.fallback_brake, wall_s, wall_s > 0 ? m.duration_s / wall_s : 0.0);
+    }
+    return 0;
+  } catch (const trustfly::ConfigError& e) {
+    std::fprintf(stderr, "trustfly-mission: config error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "trustfly-mission: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,63 @@
+// One mission (SPEC 5): a seeded forest flown by a pilot with one planning method, composed in one
+// deterministic process (batch mode). The DDS services run the same stages (stages.hpp) in the same
+// order, one process each (docs/loop.md).
+#pragma once
+
+#include "trustfly/mission/metrics.hpp"
+#include "trustfly/mission/stages.hpp"
+#include "trustfly/operator/pilot_profile.hpp"
+#include "trustfly/operator/synthetic_pilot.hpp"
+#include "trustfly/perception/perception_config.hpp"
+#include "trustfly/planner/planner_config.hpp"
+#include "trustfly/simulator/simulator.hpp"
+
+#include <string>
+#include <vector>
+
+namespace trustfly::mission {
+
+// Loop timing and limits (services/mission/config/mission.yaml, root key `mission`).
+struct LoopConfig {
+  double state_period_s{0.01};   // vehicle state / clock tick (100 Hz)
+  int cycle_every_states{5};     // sensor frame, ESDF, trust sample, pilot, planner: 20 Hz
+  double timeout_s{150.0};       // sim time after which an unfinished mission stops
+  PlannerStageConfig planner_stage;
+};
+
+struct MissionConfigs {
+  simulator::SimulatorConfig simulator;
+  perception::PerceptionConfig perception;
+  trust::TrustConfig trust;
+  planner::PlannerConfig planner;
+  std::vector<op::PilotProfile> pilots;
+  op::PilotConfig pilot;
+  LoopConfig loop;
+};
+
+// Loads every component's YAML from the repository's default locations under `root`
+// (simulator/config, services/*/config, services/mission/config). Throws ConfigError naming
+// the file and key.
+MissionConfigs loadMissionConfigs(const std::string& root);
+LoopConfig loadLoopConfig(const std::string& path);
+
+struct MissionSetup {
+  FlightIdentity id;          // forest density, method, pilot number (1-based), seed
+  bool keep_timeline{true};   // fill MissionResult::timeline (20 Hz rows)
+};
+
+struct MissionResult {
+  FlightMetrics metrics;
+  std::vector<TimelineRow> timeline;
+  ForestWorld world;
+};
+
+// "trust-aware" | "trust-unaware" -> planner mode; throws std::invalid_argument otherwise.
+planner::PlannerMode parseMethod(const std::string& method);
+
+// Flies one mission in this process; deterministic for the same setup and configs.
+MissionResult runBatchMission(const MissionSetup& setup, const MissionConfigs& configs);
+
+// The state the simulator publishes (VehicleState) at tick `sequence`.
+VehicleStateSample vehicleStateOf(const simulator::Simulator& sim, std::uint64_t sequence);
+
+}  // namespace trustfly::mission

@@ -1,0 +1,157 @@
+#include "trustfly/mission/mission.hpp"
+
+#include "trustfly/common/config.hpp"
+#include "trustfly/simulator/forest_generator.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace trustfly::mission {
+
+LoopConfig loadLoopConfig(const std::string& path) {
+  const YAML::Node root = loadYamlFile(path);
+  ConfigReader top(root, "");
+  ConfigReader r = top.child("mission");
+  LoopConfig c;
+  r.read("state_period_s", &c.state_period_s, 1e-3, 0.1);
+  r.read("cycle_every_states", &c.cycle_every_states, 1, 100);
+  r.read("timeout_s", &c.timeout_s, 1.0, 3600.0);
+  r.read("replan_latency_s", &c.planner_stage.replan_latency_s, 0.0, 0.5);
+  r.read("max_esdf_age_s", &c.planner_stage.max_esdf_age_s, 0.01, 5.0);
+  r.finish();
+  top.finish();
+  return c;
+}
+
+MissionConfigs loadMissionConfigs(const std::string& root) {
+  MissionConfigs c;
+  c.simulator = simulator::loadSimulatorConfig(root + "/simulator/config/simulator.yaml");
+  c.perception = perception::loadPerceptionConfigFile(root + "/services/perception/config/perception.yaml");
+  c.trust = trust::loadTrustConfigFile(root + "/services/trust/config/trust.yaml");
+  c.planner = planner::loadPlannerConfig(root + "/services/planner/config/planner.yaml");
+  c.pilots = op::loadPilotProfiles(root + "/services/operator/config/pilots.yaml");
+  c.loop = loadLoopConfig(root + "/services/mission/config/mission.yaml");
+  return c;
+}
+
+planner::PlannerMode parseMethod(const std::string& method) {
+  if (method == "trust-aware") return planner::PlannerMode::kTrustAware;
+  if (method == "trust-unaware") return planner::PlannerMode::kTrustUnaware;
+  throw std::invalid_argument("method '" + method + "' is not one of {trust-aware, trust-unaware}");
+}
+
+VehicleStateSample vehicleStateOf(const simulator::Simulator& sim, std::uint64_t sequence) {
+  const simulator::SimulatorState s = sim.state();
+  VehicleStateSample v;
+  v.time_s = s.time_s;
+  v.sequence = sequence;
+  v.position_W = s.position_W;
+  v.velocity_W = s.velocity_W;
+  v.acceleration_W = s.acceleration_W;
+  v.attitude_WB = s.attitude_WB;
+  v.body_rates_B = s.body_rates_B;
+  v.yaw_rad = yawOf(s.attitude_WB);
+  v.collision_count = static_cast<std::uint32_t>(sim.collisionCount());
+  v.failsafe_hover = sim.followerMode() != simulator::FollowerMode::kTracking;
+  return v;
+}
+
+MissionResult runBatchMission(const MissionSetup& setup, const MissionConfigs& configs) {
+  if (setup.id.pilot < 1 || setup.id.pilot > static_cast<int>(configs.pilots.size())) {
+    throw std::invalid_argument("pilot " + std::to_string(setup.id.pilot) + " is not in 1.." +
+                                std::to_string(configs.pilots.size()));
+  }
+  MissionResult result;
+  result.world = simulator::generateForest(simulator::parseDensity(setup.id.forest), setup.id.seed);
+  const LoopConfig& loop = configs.loop;
+
+  simulator::Simulator sim(configs.simulator, result.world);
+  sim.setTrackMinClearance(true);
+  PerceptionStage perception(configs.perception.local_map);
+  std::vector<float> esdf(perception::kLocalEsdfCapacityFloats);
+  EsdfMeta meta;
+  EsdfView view;
+  bool have_esdf = false;
+  TrustEstimator trust(configs.trust);
+  planner::PlannerConfig planner_config = configs.planner;
+  planner_config.mode = parseMethod(setup.id.method);
+  PlannerStage planner(planner_config, loop.planner_stage, configs.trust);
+  op::SyntheticPilot pilot(configs.pilots[static_cast<size_t>(setup.id.pilot - 1)], result.world,
+                           setup.id.seed, configs.pilot);
+  MetricsRecorder recorder(result.world.length_m);
+  simulator::DepthFrame frame;
+
+  const int steps_per_state =
+      std::max(1, static_cast<int>(std::lround(loop.state_period_s / sim.stepSize())));
+  std::string error;
+  for (std::uint64_t n = 0;; ++n) {
+    const VehicleStateSample state = vehicleStateOf(sim, n);
+    const bool done = recorder.onState(state.time_s, state.position_W);
+    recorder.onClearance(sim.clearance());
+    recorder.onCollisions(sim.collisionCount());
+    if (done || state.time_s >= loop.timeout_s || !sim.ok()) {
+      break;
+    }
+    if (n % static_cast<std::uint64_t>(loop.cycle_every_states) == 0) {
+      // The data flow of one 20 Hz cycle, in the order the services see it (docs/loop.md):
+      // cloud -> ESDF -> trust sample; pilot; planner -> trajectory to the simulator.
+      sim.captureDepth(&frame);
+      if (perception.integrate(frame.time_s, frame.position_W,
+                               frame.points_W.empty() ? nullptr : frame.points_W.front().data(),
+                               frame.points_W.size(), frame.position_W, &error) &&
+          perception.computeEsdf(frame.time_s, n, esdf.data(), esdf.size(), &meta)) {
+        have_esdf = view.reset(esdf.data(), meta.size, meta.origin_W, meta.resolution_m);
+      }
+      const TrustSnapshot& t = trust.sample(state.time_s, n, state, have_esdf ? &view : nullptr);
+      recorder.onTrust(t.trust);
+
+      op::VehicleObservation obs;
+      obs.stamp_s = state.time_s;
+      obs.position_W = state.position_W;
+      obs.velocity_W = state.velocity_W;
+      obs.yaw_rad = state.yaw_rad;
+      const op::StickCommand stick = pilot.update(state.time_s, obs);
+      recorder.onInputs(pilot.inputCount());
+      recorder.onPilotTrust(pilot.trust());
+
+      planner::UnicycleCommand command;
+      command.forward_velocity_mps = stick.forward_mps;
+      command.yaw_rate_radps = stick.yaw_rate_radps;
+      command.vertical_velocity_mps = stick.vertical_mps;
+      const CycleOutput& out = planner.cycle(state.time_s, state, have_esdf ? &view : nullptr,
+                                             meta.stamp_s, command, t);
+      recorder.onPlannerCycle(out.status.total_ms, static_cast<int>(out.result));
+      if (out.has_trajectory) {
+        sim.setTrajectory(out.trajectory, &error);
+      }
+      if (setup.keep_timeline) {
+        TimelineRow row;
+        row.t_s = state.time_s;
+        row.position_W = state.position_W;
+        row.velocity_W = state.velocity_W;
+        row.yaw_rad = state.yaw_rad;
+        row.command = {stick.forward_mps, stick.yaw_rate_radps, stick.vertical_mps};
+        row.input_count = pilot.inputCount();
+        row.trust = t.trust;
+        row.pilot_trust = pilot.trust();
+        row.lambda_t = out.status.lambda_time;
+        row.lambda_o = out.status.lambda_obstacle;
+        row.planner_ms = out.status.total_ms;
+        row.clearance_m = sim.clearance();
+        row.collisions = sim.collisionCount();
+        row.failsafe = state.failsafe_hover;
+        recorder.addRow(row);
+      }
+    }
+    for (int s = 0; s < steps_per_state; ++s) {
+      sim.step();
+      recorder.onPhysicsStep(sim.stepSize(), sim.lastReference().jerk_W);
+    }
+  }
+  recorder.onCollisions(sim.collisionCount());
+  result.metrics = recorder.finish(setup.id);
+  result.timeline = recorder.rows();
+  return result;
+}
+
+}  // namespace trustfly::mission

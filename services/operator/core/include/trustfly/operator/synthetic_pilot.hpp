@@ -1,0 +1,194 @@
+// Synthetic FPV pilot (SPEC 4, issue 7 item 1): a model of a novice who flies the quadrotor
+// through the forest with a first-person view and a stick. It knows only what such a pilot knows:
+// the vehicle's motion and the trees inside the forward camera's view (90 deg, ~10 m), with
+// perception noise, seen after its reaction delay. It never reads the planner's state, the ESDF,
+// the system's trust estimate or which method is in use.
+//
+// Behaviour (why it looks like a novice): it sets a stick command (full forward + some yaw) and
+// holds it while satisfied. It re-deflects (one *input*) only when
+//   - the heading is about to depart from its intent beyond a tolerance (including overshooting
+//     the intent while a turn is held, released with a misjudged lead),
+//   - it perceives collision risk (trunk clearance or time to contact below tolerance),
+//     and again when the risk has cleared (speed back up),
+//   - progress along x stalls over a window,
+//   - the altitude drifts from where it wants to fly.
+// Its intent is a gap between visible trees towards the far end (x = world.length_m). After an
+// input it waits to see the effect (reaction time + a settling pause) before the next one.
+// Its own trust follows the MPD model (eqs. 16-19, trustfly::trust) fed with S and F computed on
+// the trees it perceives; its tolerances tighten as that trust falls.
+//
+// Deterministic: same profile, seed and observation sequence -> same commands (own PRNG, no
+// clock). update() does not allocate after construction and never throws.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+#include "trustfly/common/distance_field.hpp"
+#include "trustfly/common/forest.hpp"
+#include "trustfly/operator/input_counter.hpp"
+#include "trustfly/operator/pilot_profile.hpp"
+#include "trustfly/operator/prng.hpp"
+#include "trustfly/operator/stick_command.hpp"
+#include "trustfly/trust/trust_model.hpp"
+
+namespace trustfly::op {
+
+// What the pilot sees of the vehicle (from the FPV image and its motion), world frame.
+struct VehicleObservation {
+  double stamp_s{0.0};
+  Eigen::Vector3d position_W{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d velocity_W{Eigen::Vector3d::Zero()};
+  double yaw_rad{0.0};  // camera yaw (the camera looks along the body x axis)
+};
+
+// A tree as the pilot believes it is (position noisy, world frame).
+struct PerceivedTree {
+  int index{-1};  // index in ForestWorld::trees
+  double x_m{0.0};
+  double y_m{0.0};
+  double radius_m{0.0};
+  double range_m{0.0};      // from the vehicle to the trunk centre
+  double bearing_rad{0.0};  // relative to the camera axis, positive left
+};
+
+// Signed distance to the nearest perceived trunk (infinite vertical cylinders), capped at
+// max_distance_m. Defined everywhere: the pilot judges safety and visibility (eqs. 10-15) on
+// this instead of the ESDF it does not have.
+class PerceivedForestField : public DistanceField {
+ public:
+  explicit PerceivedForestField(const std::vector<PerceivedTree>* trees,
+                                double max_distance_m = 10.0)
+      : trees_(trees), max_distance_m_(max_distance_m) {}
+  bool distance(const Eigen::Vector3d& p_W, double* distance_m) const override;
+  bool distanceAndGradient(const Eigen::Vector3d& p_W, double* distance_m,
+                           Eigen::Vector3d* gradient_W) const override;
+
+ private:
+  const std::vector<PerceivedTree>* trees_;
+  double max_distance_m_;
+};
+
+// Settings shared by all pilots (what the profiles do not vary).
+struct PilotConfig {
+  CommandLimits limits{0.0, 2.0, 0.75, 0.75};  // the stick range it uses (planner's |omega|)
+  double camera_horizontal_fov_rad{1.5707963267948966};  // 90 deg (sim camera)
+  double camera_range_m{10.0};
+  bool occlusion{true};            // a trunk hidden behind a nearer one is not seen
+  double memory_s{2.0};            // trunks that left the view are remembered this long ...
+  double memory_range_m{4.0};      // ... while they are this close
+  double path_step_m{0.2};         // resolution of the imagined path towards a gap
+  double vehicle_radius_m{0.25};   // how wide it believes the vehicle is
+  double heading_search_rad{1.4};  // gap candidates within +-80 deg of the goal direction
+  int heading_candidates{41};
+  double unseen_free_m{3.0};        // assumed free distance towards directions outside the view
+  double goal_weight{0.35};         // score: free/range - goal_weight*|dev from goal|/(pi/2) ...
+  double keep_weight{0.25};         // ... - keep_weight*|change of intent|/(pi/2)
+  double switch_margin{0.12};       // a better gap must beat the current intent by this score
+  double centre_pull_radpm{0.04};   // goal heading = -centre_pull * y (drift back to the middle)
+  double edge_margin_m{1.5};        // stays this far inside y = +-width/2
+  double settle_time_s{0.4};        // after an input, waits reaction + settle before the next
+  double risk_release_factor{1.4};  // risk clears once clearance and TTC exceed tol * factor
+  double vertical_gain_per_s{0.8};
+  double delay_compensation{1.0};  // share of its own reaction delay it extrapolates over
+  // Tolerance scaling with own trust: s = clamp(T / nominal_trust, min, max); heading
+  // tolerance * s, clearance / s, time-to-contact / s, stall window * s.
+  double nominal_trust{0.75};
+  double min_tolerance_scale{0.5};
+  double max_tolerance_scale{1.25};
+  int delay_line_capacity{256};  // observations kept (>= reaction time * update rate)
+  trust::TrustConfig trust;      // sampling, window, S/F parameters; human.* from the profile
+};
+
+enum class CorrectionReason {
+  kNone,
+  kStart,          // first deflection of the flight
+  kHeading,        // heading departs from (or overshoots) the intent
+  kCollisionRisk,  // clearance or time to contact below tolerance
+  kRiskCleared,    // back to cruise speed
+  kStall,          // no progress along x
+  kAltitude,
+};
+const char* toString(CorrectionReason reason);
+
+class SyntheticPilot {
+ public:
+  // Throws ConfigError if the trust parameters are invalid (start-up only).
+  SyntheticPilot(const PilotProfile& profile, const ForestWorld& world, std::uint64_t seed,
+                 const PilotConfig& config = PilotConfig{});
+
+  // Called at a fixed rate (e.g. 20 Hz) with the vehicle's current state; acts on the
+  // observation from reaction_time_s ago. Returns the stick command held after this call.
+  // Non-finite observations are dropped and counted.
+  StickCommand update(double t_s, const VehicleObservation& observation);
+
+  // update() packaged as the sample the operator node publishes (source = synthetic; sequence
+  // counts calls, input_count the pilot's inputs so far).
+  OperatorInputSample step(double t_s, const VehicleObservation& observation);
+
+  const StickCommand& command() const { return counter_.held(); }
+  std::uint64_t inputCount() const { return counter_.count(); }
+  const InputCounter& counter() const { return counter_; }
+  double trust() const { return trust_state_.trust; }
+  const trust::TrustState& trustState() const { return trust_state_; }
+  double intentHeading() const { return intent_heading_rad_; }  // world yaw it wants [rad]
+  bool hasIntent() const { return has_intent_; }
+  CorrectionReason lastReason() const { return last_reason_; }
+  double lastInputTime() const { return last_input_time_s_; }
+  double toleranceScale() const;
+  const std::vector<PerceivedTree>& perceivedTrees() const { return perceived_; }
+  std::uint64_t droppedObservations() const { return dropped_; }
+  const PilotProfile& profile() const { return profile_; }
+
+  // Free distance [m] along world heading `heading_rad` from `position_W` for a corridor of
+  // half-width `half_width_m`, against the currently perceived trees and the forest edges.
+  double freeDistance(const Eigen::Vector3d& position_W, double heading_rad,
+                      double half_width_m) const;
+  // Free length [m] of the path the pilot imagines when it steers from (position, yaw) towards
+  // world heading `heading_rad`: a turn at its stick gain, then straight (it knows the vehicle
+  // sweeps the headings in between).
+  double pathFreeDistance(const Eigen::Vector3d& position_W, double yaw_rad, double heading_rad,
+                          double speed_mps, double half_width_m) const;
+
+ private:
+  const VehicleObservation* delayedObservation(double t_s) const;
+  void perceive(const VehicleObservation& obs, double perceived_yaw_rad);
+  void removeOccluded();
+  void updateOwnTrust(const VehicleObservation& obs);
+  double scoreHeading(const VehicleObservation& obs, double perceived_yaw_rad, double heading_rad,
+                      double needed_free_m) const;
+  void chooseIntent(const VehicleObservation& obs, double perceived_yaw_rad, bool force);
+  bool progressStalled(const VehicleObservation& obs, double tol_scale);
+  double noisy(double value);
+
+  PilotProfile profile_;
+  ForestWorld world_;  // copied: the pilot owns what it was shown
+  PilotConfig config_;
+  std::uint64_t noise_seed_;
+  Prng prng_;
+  InputCounter counter_;
+  trust::TrustState trust_state_;
+  std::vector<VehicleObservation> delay_line_;  // ring buffer
+  int delay_head_{0};
+  int delay_count_{0};
+  std::vector<PerceivedTree> perceived_;
+  std::vector<PerceivedTree> remembered_;  // per tree: last perceived position
+  std::vector<double> last_seen_s_;        // per tree: when it was last in view
+  std::vector<char> hidden_;               // scratch for removeOccluded()
+  double last_processed_stamp_s_{-1e300};
+  double next_trust_sample_s_{-1e300};
+  double intent_heading_rad_{0.0};
+  bool has_intent_{false};
+  bool risk_active_{false};
+  bool started_{false};
+  CorrectionReason last_reason_{CorrectionReason::kNone};
+  double last_input_time_s_{-1e300};
+  double progress_ref_x_m_{0.0};
+  double progress_ref_time_s_{-1e300};
+  std::uint64_t dropped_{0};
+  std::uint64_t sample_sequence_{0};
+};
+
+}  // namespace trustfly::op

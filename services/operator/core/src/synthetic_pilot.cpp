@@ -1,0 +1,535 @@
+#include "trustfly/operator/synthetic_pilot.hpp"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace trustfly::op {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kHalfPi = 0.5 * kPi;
+
+double wrapAngle(double a) { return std::remainder(a, 2.0 * kPi); }  // [-pi, pi]
+
+double signedClamp(double v, double limit) { return std::clamp(v, -limit, limit); }
+
+bool finite(const VehicleObservation& o) {
+  return std::isfinite(o.stamp_s) && o.position_W.allFinite() && o.velocity_W.allFinite() &&
+         std::isfinite(o.yaw_rad);
+}
+
+}  // namespace
+
+const char* toString(CorrectionReason reason) {
+  switch (reason) {
+    case CorrectionReason::kNone:
+      return "none";
+    case CorrectionReason::kStart:
+      return "start";
+    case CorrectionReason::kHeading:
+      return "heading";
+    case CorrectionReason::kCollisionRisk:
+      return "collision_risk";
+    case CorrectionReason::kRiskCleared:
+      return "risk_cleared";
+    case CorrectionReason::kStall:
+      return "stall";
+    case CorrectionReason::kAltitude:
+      return "altitude";
+  }
+  return "unknown";
+}
+
+// ---- PerceivedForestField -------------------------------------------------------------------
+
+bool PerceivedForestField::distance(const Eigen::Vector3d& p_W, double* distance_m) const {
+  Eigen::Vector3d unused;
+  return distanceAndGradient(p_W, distance_m, &unused);
+}
+
+bool PerceivedForestField::distanceAndGradient(const Eigen::Vector3d& p_W, double* distance_m,
+                                               Eigen::Vector3d* gradient_W) const {
+  double best = max_distance_m_;
+  // Nothing perceived: far from everything; an upward gradient gives no approach speed for
+  // level flight (eq. 11), so S ~ 1.
+  Eigen::Vector3d grad(0.0, 0.0, 1.0);
+  for (const PerceivedTree& tree : *trees_) {
+    const double dx = p_W.x() - tree.x_m;
+    const double dy = p_W.y() - tree.y_m;
+    const double centre = std::hypot(dx, dy);
+    const double d = centre - tree.radius_m;
+    if (d < best) {
+      best = d;
+      grad = centre > 1e-9 ? Eigen::Vector3d(dx / centre, dy / centre, 0.0)
+                           : Eigen::Vector3d(1.0, 0.0, 0.0);
+    }
+  }
+  *distance_m = best;
+  *gradient_W = grad;
+  return true;
+}
+
+// ---- SyntheticPilot -------------------------------------------------------------------------
+
+SyntheticPilot::SyntheticPilot(const PilotProfile& profile, const ForestWorld& world,
+                               std::uint64_t seed, const PilotConfig& config)
+    : profile_(profile),
+      world_(world),
+      config_(config),
+      noise_seed_(hashMix(static_cast<std::uint64_t>(profile.seed), seed)),
+      prng_(hashMix(noise_seed_, 0x5eedULL)),
+      counter_(profile.dead_band) {
+  config_.trust.trust_initial = profile.trust.initial_trust;
+  config_.trust.performance_factor = profile.trust.alpha_p;
+  config_.trust.rate_increase = profile.trust.alpha_plus;
+  config_.trust.rate_decrease = profile.trust.alpha_minus;
+  trust::validateTrustConfig(config_.trust);  // throws ConfigError on bad parameters
+  trust_state_ = trust::initialTrustState(config_.trust);
+  delay_line_.resize(static_cast<std::size_t>(std::max(config_.delay_line_capacity, 2)));
+  perceived_.reserve(world_.trees.size());
+  remembered_.resize(world_.trees.size());
+  last_seen_s_.assign(world_.trees.size(), -1e300);
+  hidden_.assign(world_.trees.size(), 0);
+  intent_heading_rad_ = 0.0;
+}
+
+double SyntheticPilot::toleranceScale() const {
+  return std::clamp(trust_state_.trust / config_.nominal_trust, config_.min_tolerance_scale,
+                    config_.max_tolerance_scale);
+}
+
+const VehicleObservation* SyntheticPilot::delayedObservation(double t_s) const {
+  // Newest observation at least reaction_time_s old; none while the pilot has not "seen" yet.
+  const double seen_by = t_s - profile_.reaction_time_s + 1e-9;
+  const int capacity = static_cast<int>(delay_line_.size());
+  for (int i = 1; i <= delay_count_; ++i) {
+    const int index = (delay_head_ - i + capacity) % capacity;
+    if (delay_line_[static_cast<std::size_t>(index)].stamp_s <= seen_by) {
+      return &delay_line_[static_cast<std::size_t>(index)];
+    }
+  }
+  return nullptr;
+}
+
+void SyntheticPilot::perceive(const VehicleObservation& obs, double perceived_yaw_rad) {
+  (void)perceived_yaw_rad;
+  perceived_.clear();
+  const double half_fov = 0.5 * config_.camera_horizontal_fov_rad;
+  for (std::size_t i = 0; i < world_.trees.size(); ++i) {
+    const Tree& tree = world_.trees[i];
+    const double dx = tree.x_m - obs.position_W.x();
+    const double dy = tree.y_m - obs.position_W.y();
+    const double range = std::hypot(dx, dy);
+    if (range - tree.radius_m > config_.camera_range_m || range < 1e-6) {
+      continue;
+    }
+    // What is in the image depends on where the camera really points (true yaw).
+    const double bearing = wrapAngle(std::atan2(dy, dx) - obs.yaw_rad);
+    const double half_width = std::asin(std::min(1.0, tree.radius_m / range));
+    if (std::abs(bearing) - half_width > half_fov) {
+      continue;
+    }
+    // Persistent misjudgement per tree (a pilot misjudges depth, and keeps misjudging it the
+    // same way), proportional to range: it shrinks as the vehicle approaches.
+    const double u1 = unitFromBits(hashMix(noise_seed_, 2 * i + 1));
+    const double u2 = unitFromBits(hashMix(noise_seed_, 2 * i + 2));
+    const double rr = std::sqrt(-2.0 * std::log(1.0 - u1));
+    const double sigma = profile_.tree_noise_per_m * range;
+    PerceivedTree seen;
+    seen.index = static_cast<int>(i);
+    seen.x_m = tree.x_m + sigma * rr * std::cos(2.0 * kPi * u2);
+    seen.y_m = tree.y_m + sigma * rr * std::sin(2.0 * kPi * u2);
+    seen.radius_m = tree.radius_m;
+    seen.range_m = range;
+    seen.bearing_rad = bearing;
+    perceived_.push_back(seen);
+  }
+  if (config_.occlusion) {
+    removeOccluded();
+  }
+  // What is in view now is remembered; trunks that left the view (beside the vehicle while it
+  // passes or turns) stay in mind for a while.
+  const std::size_t in_view = perceived_.size();
+  for (std::size_t j = 0; j < in_view; ++j) {
+    const auto index = static_cast<std::size_t>(perceived_[j].index);
+    remembered_[index] = perceived_[j];
+    last_seen_s_[index] = obs.stamp_s;
+  }
+  for (std::size_t i = 0; i < world_.trees.size(); ++i) {
+    if (last_seen_s_[i] >= obs.stamp_s || obs.stamp_s - last_seen_s_[i] > config_.memory_s) {
+      continue;
+    }
+    PerceivedTree memory = remembered_[i];
+    const double dx = memory.x_m - obs.position_W.x();
+    const double dy = memory.y_m - obs.position_W.y();
+    memory.range_m = std::hypot(dx, dy);
+    if (memory.range_m > config_.memory_range_m) {
+      continue;
+    }
+    memory.bearing_rad = wrapAngle(std::atan2(dy, dx) - obs.yaw_rad);
+    perceived_.push_back(memory);
+  }
+}
+
+void SyntheticPilot::removeOccluded() {
+  // A trunk is hidden when its angular interval lies inside that of a single nearer trunk.
+  // Flags first, compaction after, so every test sees the unmodified list.
+  const std::size_t n = perceived_.size();
+  for (std::size_t j = 0; j < n; ++j) {
+    const PerceivedTree& far = perceived_[j];
+    const double far_half = std::asin(std::min(1.0, far.radius_m / far.range_m));
+    bool hidden = false;
+    for (std::size_t k = 0; k < n && !hidden; ++k) {
+      const PerceivedTree& near = perceived_[k];
+      if (k == j || near.range_m >= far.range_m) {
+        continue;
+      }
+      const double near_half = std::asin(std::min(1.0, near.radius_m / near.range_m));
+      hidden = std::abs(wrapAngle(far.bearing_rad - near.bearing_rad)) + far_half <= near_half;
+    }
+    hidden_[j] = hidden ? 1 : 0;
+  }
+  std::size_t kept = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (hidden_[j] == 0) {
+      perceived_[kept++] = perceived_[j];
+    }
+  }
+  perceived_.resize(kept);
+}
+
+double SyntheticPilot::pathFreeDistance(const Eigen::Vector3d& position_W, double yaw_rad,
+                                        double heading_rad, double speed_mps,
+                                        double half_width_m) const {
+  const double edge = 0.5 * world_.width_m - config_.edge_margin_m;
+  const double ds = config_.path_step_m;
+  const double speed = std::max(speed_mps, 0.3);
+  double x = position_W.x(), y = position_W.y(), psi = yaw_rad;
+  for (double s = ds; s <= config_.camera_range_m; s += ds) {
+    const double e = wrapAngle(heading_rad - psi);
+    const double omega =
+        signedClamp(profile_.turn_gain_per_s * e, config_.limits.max_yaw_rate_radps);
+    const double turn = omega / speed * ds;
+    psi += std::abs(turn) < std::abs(e) ? turn : e;
+    x += ds * std::cos(psi);
+    y += ds * std::sin(psi);
+    if (std::abs(y) > edge && std::abs(y) > std::abs(position_W.y())) {
+      return s - ds;
+    }
+    for (const PerceivedTree& tree : perceived_) {
+      const double reach = tree.radius_m + half_width_m;
+      const double dx = x - tree.x_m, dy = y - tree.y_m;
+      if (dx * dx + dy * dy < reach * reach) {
+        return s - ds;
+      }
+    }
+  }
+  return config_.camera_range_m;
+}
+
+void SyntheticPilot::updateOwnTrust(const VehicleObservation& obs) {
+  // Samples every Δt of observed time, eq. (16) window; factors on what the pilot perceives.
+  const double dt = config_.trust.sample_period_s;
+  if (obs.stamp_s + 1e-9 < next_trust_sample_s_) {
+    return;
+  }
+  next_trust_sample_s_ =
+      (obs.stamp_s - next_trust_sample_s_ > dt) ? obs.stamp_s + dt : next_trust_sample_s_ + dt;
+  const PerceivedForestField field(&perceived_, 1000.0);
+  const std::optional<trust::SampleFactors> factors =
+      trust::sampleFactors(config_.trust, obs.position_W, obs.velocity_W, obs.yaw_rad, field);
+  if (factors) {
+    trust::addTrustSample(config_.trust, &trust_state_, factors->safety, factors->visibility,
+                          obs.stamp_s);
+  }
+}
+
+double SyntheticPilot::freeDistance(const Eigen::Vector3d& position_W, double heading_rad,
+                                    double half_width_m) const {
+  const double ux = std::cos(heading_rad);
+  const double uy = std::sin(heading_rad);
+  double free = config_.camera_range_m;
+  for (const PerceivedTree& tree : perceived_) {
+    const double rx = tree.x_m - position_W.x();
+    const double ry = tree.y_m - position_W.y();
+    const double along = rx * ux + ry * uy;
+    const double lateral = std::abs(rx * uy - ry * ux);
+    const double reach = tree.radius_m + half_width_m;
+    if (lateral >= reach || along < 0.0) {
+      continue;
+    }
+    free = std::min(free, std::max(0.0, along - std::sqrt(reach * reach - lateral * lateral)));
+  }
+  // The forest's side edges (the pilot knows the course is 20 m wide).
+  const double edge = 0.5 * world_.width_m - config_.edge_margin_m;
+  if (uy > 1e-9) {
+    free = std::min(free, std::max(0.0, (edge - position_W.y()) / uy));
+  } else if (uy < -1e-9) {
+    free = std::min(free, std::max(0.0, (-edge - position_W.y()) / uy));
+  }
+  return free;
+}
+
+double SyntheticPilot::scoreHeading(const VehicleObservation& obs, double perceived_yaw_rad,
+                                    double heading_rad, double needed_free_m) const {
+  const double scale = toleranceScale();
+  const double half_width = config_.vehicle_radius_m + 0.6 * profile_.clearance_tolerance_m / scale;
+  double free = pathFreeDistance(obs.position_W, perceived_yaw_rad, heading_rad,
+                                 obs.velocity_W.head<2>().norm(), half_width);
+  if (std::abs(wrapAngle(heading_rad - perceived_yaw_rad)) >
+      0.5 * config_.camera_horizontal_fov_rad) {
+    free = std::min(free, config_.unseen_free_m);  // it cannot see there: only a guess
+  }
+  const double goal = std::clamp(-config_.centre_pull_radpm * obs.position_W.y(), -0.5, 0.5);
+  double score = free / config_.camera_range_m -
+                 config_.goal_weight * std::abs(wrapAngle(heading_rad - goal)) / kHalfPi;
+  if (has_intent_) {
+    score -= config_.keep_weight * std::abs(wrapAngle(heading_rad - intent_heading_rad_)) / kHalfPi;
+  }
+  if (free < needed_free_m) {
+    // Blocked: only chosen when everything is, and then the longest way out wins.
+    score -= 1.0 + 2.0 * (1.0 - free / needed_free_m);
+  }
+  return score;
+}
+
+void SyntheticPilot::chooseIntent(const VehicleObservation& obs, double perceived_yaw_rad,
+                                  bool force) {
+  const double speed = std::max(obs.velocity_W.head<2>().norm(), 0.5 * profile_.cruise_speed_mps);
+  const double needed = speed * profile_.time_to_contact_tolerance_s / toleranceScale();
+  const double goal = std::clamp(-config_.centre_pull_radpm * obs.position_W.y(), -0.5, 0.5);
+  const int n = std::max(config_.heading_candidates, 2);
+  double best_heading = goal;
+  double best_score = -std::numeric_limits<double>::infinity();
+  for (int j = 0; j < n; ++j) {
+    const double heading =
+        goal + config_.heading_search_rad * (2.0 * j / static_cast<double>(n - 1) - 1.0);
+    const double score = scoreHeading(obs, perceived_yaw_rad, heading, needed);
+    if (score > best_score) {
+      best_score = score;
+      best_heading = heading;
+    }
+  }
+  if (!has_intent_ || force) {
+    intent_heading_rad_ = best_heading;
+    has_intent_ = true;
+    return;
+  }
+  const double current = scoreHeading(obs, perceived_yaw_rad, intent_heading_rad_, needed);
+  if (best_score > current + config_.switch_margin) {
+    intent_heading_rad_ = best_heading;
+  }
+}
+
+bool SyntheticPilot::progressStalled(const VehicleObservation& obs, double tol_scale) {
+  const double window = profile_.stall_window_s * tol_scale;
+  if (obs.stamp_s - progress_ref_time_s_ < window) {
+    return false;
+  }
+  const double progress = obs.position_W.x() - progress_ref_x_m_;
+  const double expected = profile_.stall_progress_fraction *
+                          std::max(counter_.held().forward_mps, profile_.cautious_speed_mps) *
+                          window;
+  const bool stalled = progress_ref_time_s_ > -1e299 && progress < expected;
+  progress_ref_x_m_ = obs.position_W.x();
+  progress_ref_time_s_ = obs.stamp_s;
+  return stalled;
+}
+
+double SyntheticPilot::noisy(double value) {
+  return value * (1.0 + profile_.stick_noise_fraction * prng_.gaussian());
+}
+
+StickCommand SyntheticPilot::update(double t_s, const VehicleObservation& observation) {
+  if (!finite(observation) || !std::isfinite(t_s)) {
+    ++dropped_;
+    return counter_.held();
+  }
+  // Delay line (ring buffer, fixed capacity: no allocation here).
+  const int capacity = static_cast<int>(delay_line_.size());
+  delay_line_[static_cast<std::size_t>(delay_head_)] = observation;
+  delay_head_ = (delay_head_ + 1) % capacity;
+  delay_count_ = std::min(delay_count_ + 1, capacity);
+
+  const VehicleObservation* seen = delayedObservation(t_s);
+  if (seen == nullptr || seen->stamp_s <= last_processed_stamp_s_) {
+    return counter_.held();
+  }
+  const VehicleObservation obs = *seen;
+  last_processed_stamp_s_ = obs.stamp_s;
+  if (obs.position_W.x() >= world_.length_m) {
+    return counter_.held();  // across the finish line: nothing left to steer for
+  }
+  if (progress_ref_time_s_ < -1e299) {
+    progress_ref_time_s_ = obs.stamp_s;
+    progress_ref_x_m_ = obs.position_W.x();
+  }
+
+  const double seen_yaw = obs.yaw_rad + profile_.heading_noise_rad * prng_.gaussian();
+  perceive(obs, seen_yaw);
+  updateOwnTrust(obs);
+
+  // The pilot knows it has been holding the stick while its view lagged: it extrapolates the
+  // vehicle over (a fraction of) its reaction time with the held yaw rate and the seen motion.
+  // Decisions use this predicted state; perception and trust use what was seen.
+  const double lag = profile_.reaction_time_s * config_.delay_compensation;
+  const double turn = counter_.held().yaw_rate_radps * lag;
+  const Eigen::Rotation2Dd half_turn(0.5 * turn), full_turn(turn);
+  VehicleObservation predicted = obs;
+  predicted.position_W.head<2>() += half_turn * obs.velocity_W.head<2>() * lag;
+  predicted.position_W.z() += obs.velocity_W.z() * lag;
+  predicted.velocity_W.head<2>() = full_turn * obs.velocity_W.head<2>();
+  predicted.yaw_rad = obs.yaw_rad + turn;
+  const double yaw_hat = seen_yaw + turn;
+  chooseIntent(predicted, yaw_hat, false);
+
+  // Tolerances tighten as the pilot's own trust falls (SPEC 4).
+  const double s = toleranceScale();
+  const double heading_tol = profile_.heading_tolerance_rad * s;
+  const double clearance_tol = profile_.clearance_tolerance_m / s;
+  const double ttc_tol = profile_.time_to_contact_tolerance_s / s;
+
+  // Perceived risk along the direction of motion.
+  const double speed = predicted.velocity_W.head<2>().norm();
+  const double motion_heading =
+      speed > 0.3 ? std::atan2(predicted.velocity_W.y(), predicted.velocity_W.x()) : yaw_hat;
+  const double ttc = freeDistance(predicted.position_W, motion_heading, config_.vehicle_radius_m) /
+                     std::max(speed, 0.1);
+  double clearance = std::numeric_limits<double>::infinity();
+  const double mx = std::cos(motion_heading), my = std::sin(motion_heading);
+  for (const PerceivedTree& tree : perceived_) {
+    const double rx = tree.x_m - predicted.position_W.x();
+    const double ry = tree.y_m - predicted.position_W.y();
+    if (rx * mx + ry * my > -0.3) {  // what is ahead or just beside
+      clearance =
+          std::min(clearance, std::hypot(rx, ry) - tree.radius_m - config_.vehicle_radius_m);
+    }
+  }
+  const bool risk_now = clearance < clearance_tol || ttc < ttc_tol;
+  const bool risk_gone = clearance > clearance_tol * config_.risk_release_factor &&
+                         ttc > ttc_tol * config_.risk_release_factor;
+
+  const StickCommand held = counter_.held();
+  StickCommand desired = held;
+  CorrectionReason reason = CorrectionReason::kNone;
+  bool urgent = false;
+  bool new_risk_state = risk_active_;
+  double e = wrapAngle(intent_heading_rad_ - yaw_hat);
+  const double lead = profile_.turn_lead_s;
+  const double max_yaw = config_.limits.max_yaw_rate_radps;
+  const double yaw_db = profile_.dead_band.yaw_rate_radps;
+
+  if (!started_) {
+    desired.forward_mps = profile_.cruise_speed_mps;
+    desired.yaw_rate_radps =
+        std::abs(e) > heading_tol ? signedClamp(profile_.turn_gain_per_s * e, max_yaw) : 0.0;
+    reason = CorrectionReason::kStart;
+  } else if (risk_now && !risk_active_) {
+    // Something is too close: slow down and aim for the best gap now.
+    chooseIntent(predicted, yaw_hat, true);
+    e = wrapAngle(intent_heading_rad_ - yaw_hat);
+    desired.forward_mps = profile_.cautious_speed_mps;
+    desired.yaw_rate_radps = signedClamp(profile_.turn_gain_per_s * e, max_yaw);
+    reason = CorrectionReason::kCollisionRisk;
+    urgent = true;
+    new_risk_state = true;
+  } else if (progressStalled(predicted, s)) {
+    chooseIntent(predicted, yaw_hat, true);
+    e = wrapAngle(intent_heading_rad_ - yaw_hat);
+    desired.forward_mps = profile_.cruise_speed_mps;
+    double yaw = signedClamp(profile_.turn_gain_per_s * e, max_yaw);
+    if (std::abs(yaw - held.yaw_rate_radps) <= yaw_db) {
+      // Same stick as before and still stuck: a novice tries a clear turn.
+      yaw = std::copysign(0.5 * max_yaw, e);
+    }
+    desired.yaw_rate_radps = yaw;
+    reason = CorrectionReason::kStall;
+    new_risk_state = false;
+  } else {
+    if (risk_active_ && risk_gone) {
+      desired.forward_mps = profile_.cruise_speed_mps;
+      reason = CorrectionReason::kRiskCleared;
+      new_risk_state = false;
+    }
+    // Heading: hold a turn towards the intent until it is about to arrive (released turn_lead_s
+    // early); otherwise re-deflect when the heading will be off by more than the tolerance.
+    const double omega = held.yaw_rate_radps;
+    const bool turning_towards = omega * e > 0.0 && std::abs(omega) > yaw_db;
+    if (turning_towards) {
+      if (std::abs(e) <= std::abs(omega) * lead) {
+        desired.yaw_rate_radps = 0.0;
+        reason = reason == CorrectionReason::kNone ? CorrectionReason::kHeading : reason;
+      }
+    } else if (std::abs(e - omega * lead) > heading_tol) {
+      desired.yaw_rate_radps =
+          std::abs(e) > heading_tol ? signedClamp(profile_.turn_gain_per_s * e, max_yaw) : 0.0;
+      reason = reason == CorrectionReason::kNone ? CorrectionReason::kHeading : reason;
+    }
+  }
+  // Altitude, the same hold-and-release logic on the vertical stick.
+  {
+    const double ez = profile_.altitude_target_m - predicted.position_W.z();
+    const double vz = held.vertical_mps;
+    const bool towards = vz * ez > 0.0 && std::abs(vz) > profile_.dead_band.vertical_mps;
+    double wanted = desired.vertical_mps;
+    if (towards) {
+      if (std::abs(ez) <= std::abs(vz) * lead + 0.05) {
+        wanted = 0.0;
+      }
+    } else if (std::abs(ez) > profile_.altitude_tolerance_m * s) {
+      wanted = signedClamp(config_.vertical_gain_per_s * ez, config_.limits.max_vertical_mps);
+    } else if (std::abs(vz) > profile_.dead_band.vertical_mps) {
+      wanted = 0.0;  // climbing away from a good altitude
+    }
+    if (std::abs(wanted - desired.vertical_mps) > profile_.dead_band.vertical_mps) {
+      desired.vertical_mps = wanted;
+      reason = reason == CorrectionReason::kNone ? CorrectionReason::kAltitude : reason;
+    }
+  }
+
+  if (reason == CorrectionReason::kNone || !counter_.exceedsDeadBand(desired, held)) {
+    risk_active_ = new_risk_state;  // nothing to change on the stick: it is satisfied
+    started_ = true;
+    return held;
+  }
+  // After an input the pilot waits to see its effect: its reaction time plus a settling pause,
+  // or only the reaction time when it is frightened.
+  const double pause = profile_.reaction_time_s + (urgent ? 0.0 : config_.settle_time_s);
+  if (started_ && t_s - last_input_time_s_ < pause) {
+    return held;
+  }
+  // A human deflection is imprecise; a released axis springs back to exactly zero.
+  StickCommand deflection = held;
+  if (desired.forward_mps != held.forward_mps) deflection.forward_mps = noisy(desired.forward_mps);
+  if (desired.yaw_rate_radps != held.yaw_rate_radps)
+    deflection.yaw_rate_radps = noisy(desired.yaw_rate_radps);
+  if (desired.vertical_mps != held.vertical_mps)
+    deflection.vertical_mps = noisy(desired.vertical_mps);
+  StickCommand clean;
+  sanitizeCommand(deflection, config_.limits, &clean);
+  if (counter_.observe(clean)) {
+    last_input_time_s_ = t_s;
+    last_reason_ = reason;
+  }
+  risk_active_ = new_risk_state;
+  started_ = true;
+  return counter_.held();
+}
+
+OperatorInputSample SyntheticPilot::step(double t_s, const VehicleObservation& observation) {
+  const std::uint64_t before = counter_.count();
+  OperatorInputSample sample;
+  sample.command = update(t_s, observation);
+  sample.stamp_s = t_s;
+  sample.sequence = ++sample_sequence_;
+  sample.source = InputSource::kSynthetic;
+  sample.input_count = counter_.count();
+  sample.is_new_input = sample.input_count > before;
+  return sample;
+}
+
+}  // namespace trustfly::op

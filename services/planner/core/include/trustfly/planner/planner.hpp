@@ -1,0 +1,195 @@
+// Trust-aware assistive planner (paper sec. 5, Algorithm 1; SPEC 3.5): one planning cycle
+//   1. human primitive gamma_uh (eq. 20-21, T_h),
+//   2. motion primitive tree (Algorithm 1, Table 1, eq. 22),
+//   3. selection by discrete Frechet distance to xi_L and gamma_uh minus w_T x predicted trust
+//      (eq. 23-25),
+//   4. MINCO optimisation with trust-aware weights (eq. 26-38),
+//   5. hard re-check of what is published, with fallbacks (selected primitive path, then a
+//      braking trajectory). Never a colliding or non-finite trajectory.
+// The trust-unaware baseline is the same code with w_T = 0 and Delta lambda = 0 (mode switch).
+#pragma once
+
+#include <trustfly/common/distance_field.hpp>
+#include <trustfly/common/trajectory.hpp>
+#include <trustfly/planner/primitive.hpp>
+#include <trustfly/planner/primitive_tree.hpp>
+#include <trustfly/planner/safety_check.hpp>
+#include <trustfly/planner/trajectory_optimizer.hpp>
+#include <trustfly/planner/trust_weights.hpp>
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace trustfly::planner {
+
+// Samples along one candidate path at a fixed interval (the trust model's Delta t = 0.05 s),
+// starting at the planning start (sample 0 = start state). Positions and velocities in the world
+// frame; yaw = heading of the velocity (the controller flies yaw along velocity, SPEC 3.2), or the
+// node heading when nearly hovering.
+struct CandidateSamples {
+  double dt_s{0.05};
+  double start_time_s{0.0};
+  std::vector<Eigen::Vector3d> position_W;
+  std::vector<Eigen::Vector3d> velocity_W;
+  std::vector<double> yaw_rad;
+  int size() const { return static_cast<int>(position_W.size()); }
+  void clear() {
+    position_W.clear();
+    velocity_W.clear();
+    yaw_rad.clear();
+  }
+};
+
+// Forward trust prediction T(xi) of eq. (25): the trust model run along the candidate from the
+// current trust state. Implemented by the trust library's adapter; tests use fakes.
+class TrustPredictor {
+ public:
+  virtual ~TrustPredictor();
+  virtual double predictAverageTrust(const CandidateSamples& samples) const = 0;
+};
+
+enum class PlannerMode { kTrustAware, kTrustUnaware };
+
+struct SelectionConfig {
+  double current_trajectory_weight_per_m{1.0};  // w_L
+  double human_primitive_weight_per_m{2.0};     // w_U
+  double trust_weight{2.0};                     // w_T (0 in trust_unaware mode)
+  double frechet_dt_s{0.1};                     // sampling of eq. (24) for both curves
+  double current_trajectory_horizon_s{2.0};     // part of xi_L compared, from the start time
+  int max_trust_evaluations{200};  // trust is predicted for the best candidates by distance
+  double trust_sample_dt_s{0.05};  // the trust model's sampling interval
+};
+
+struct PlannerConfig {
+  PlannerMode mode{PlannerMode::kTrustAware};
+  double max_operator_velocity_mps{2.0};   // |v_x| is clamped to this (SPEC 3.5)
+  double human_primitive_duration_s{2.0};  // T_h
+  double brake_duration_min_s{0.6};        // shortest braking trajectory tried
+  SafetyConfig safety;
+  TreeConfig tree;
+  SelectionConfig selection;
+  OptimizerConfig optimizer;
+  TrustWeightConfig trust_weights;
+};
+
+// Throws trustfly::ConfigError on inconsistent values (Lambda_o <= Lambda_t, T_L >= T_H, more
+// than 32 MINCO pieces, ...), naming the config key. The YAML loader is in planner_config.hpp.
+void validatePlannerConfig(const PlannerConfig& config);
+
+// State the plan starts from: position..snap (world frame) and heading, at time_s.
+struct StartState {
+  double time_s{0.0};
+  FlatOutput state;
+  double yaw_rad{0.0};
+};
+
+// Re-planning start (SPEC 3.5): the state predicted on the current trajectory at now + latency,
+// so successive trajectories join smoothly. Falls back to the measured state (position,
+// velocity; higher derivatives zero) when the current trajectory does not cover that time or is
+// not finite. Yaw: heading of the velocity when faster than 0.1 m/s, else `measured_yaw_rad`.
+StartState replanStartState(const Trajectory& current, double now_s, double latency_s,
+                            const FlatOutput& measured, double measured_yaw_rad);
+
+struct PlannerInput {
+  StartState start;
+  UnicycleCommand command;             // u_h (level frame)
+  const Trajectory* current{nullptr};  // xi_L, may be null or empty
+  double trust{0.5};                   // current trust estimate T_U^h
+  const DistanceField* field{nullptr};
+  const TrustPredictor* trust_predictor{nullptr};  // may be null (no trust term)
+};
+
+enum class Fallback { kNone, kPrimitivePath, kBrake };
+enum class PlanError { kOk, kInvalidInput, kNoField, kNoSafeTrajectory };
+
+const char* toString(Fallback fallback);
+const char* toString(PlanError error);
+
+struct PlannerStatus {
+  // Per-stage wall time [ms] (optimisation includes the final check and fallbacks but the brake).
+  double tree_ms{0.0};
+  double selection_ms{0.0};
+  double optimization_ms{0.0};
+  double total_ms{0.0};
+  // The same stages in CPU time of the planning thread [ms] (cost on one core).
+  double tree_cpu_ms{0.0};
+  double selection_cpu_ms{0.0};
+  double optimization_cpu_ms{0.0};
+  double total_cpu_ms{0.0};
+  int tree_nodes{0};
+  int candidates{0};
+  int trust_evaluations{0};
+  int selected_node{-1};
+  int selected_depth{0};
+  // Chosen selection terms (eq. 25).
+  double frechet_current_m{0.0};
+  double frechet_human_m{0.0};
+  double predicted_trust{0.0};
+  double selection_cost{0.0};
+  // Optimisation (eq. 28) terms of the published MINCO spline (zero when not optimised).
+  CostTerms optimizer_terms;
+  int optimizer_iterations{0};
+  bool optimizer_converged{false};
+  double lambda_time{0.0};
+  double lambda_obstacle{0.0};
+  bool start_snap_released{false};  // tree rebuilt with zero start snap (see plan())
+  Fallback fallback{Fallback::kNone};
+  SafetyViolation rejected_because{SafetyViolation::kNone};  // why the previous stage failed
+  PlanError error{PlanError::kOk};
+  std::string message;
+};
+
+struct PlanResult {
+  bool has_trajectory{false};  // false: keep the current trajectory (it was checked when sent)
+  Trajectory trajectory;
+  PlannerStatus status;
+};
+
+class Planner {
+ public:
+  // Throws ConfigError on an invalid config.
+  explicit Planner(const PlannerConfig& config);
+
+  const PlannerConfig& config() const { return config_; }
+
+  // One planning cycle. Never throws; failures are reported in status.error / message.
+  PlanResult plan(const PlannerInput& input);
+
+  // For tests and introspection: the tree and the selection of the last cycle.
+  const PrimitiveTree& tree() const { return tree_; }
+  const std::vector<double>& lastSelectionCosts() const { return selection_cost_; }
+
+  // The human primitive gamma_uh of the last cycle.
+  const PieceCoeffs& humanPrimitive() const { return human_primitive_; }
+
+ private:
+  void sampleCandidate(int node, const FlatOutput& start, double start_time_s, double start_yaw,
+                       double dt_s, CandidateSamples* samples);
+  bool buildPrimitivePath(int node, double start_time_s, Trajectory* out);
+  bool optimizePath(int node, const StartState& start, const DistanceField& field,
+                    const TrustWeights& lambda, PlanResult* result);
+  bool buildBrake(const StartState& start, const DistanceField& field, Trajectory* out);
+
+  PlannerConfig config_;
+  PrimitiveTree tree_;
+  SafetyChecker checker_;
+  TrajectoryOptimizer optimizer_;
+  PrimitiveSolver human_solver_;
+  PieceCoeffs human_primitive_{PieceCoeffs::Zero()};
+  // Workspaces (reserved once).
+  std::vector<Eigen::Vector3d> human_samples_;
+  std::vector<Eigen::Vector3d> current_samples_;
+  std::vector<double> rows_human_;    // last Frechet row per node vs gamma_uh
+  std::vector<double> rows_current_;  // last Frechet row per node vs xi_L
+  std::vector<double> row_scratch_;
+  std::vector<double> selection_cost_;
+  std::vector<double> distance_cost_;
+  std::vector<int> order_;
+  std::vector<int> chain_;
+  CandidateSamples candidate_;
+};
+
+}  // namespace trustfly::planner

@@ -1,0 +1,88 @@
+// Hard safety check shared by the primitive tree (eq. 21 candidates must lie in X_safe) and the
+// final check of what is published (issue 6, item 6). A sample is safe when it lies inside the
+// local map range and the distance field's domain, keeps ESDF clearance >= radius + margin, stays
+// within the altitude bounds and, optionally, within the dynamic limits. Points where the field
+// has no answer are unsafe: the planner never trusts space it cannot see.
+#pragma once
+
+#include <trustfly/common/distance_field.hpp>
+#include <trustfly/common/trajectory.hpp>
+
+#include <Eigen/Core>
+
+namespace trustfly::planner {
+
+struct SafetyConfig {
+  double vehicle_radius_m{0.2};
+  // Added to the radius for the sampled check: between two samples 0.05 s apart at 2.5 m/s the
+  // vehicle moves 0.125 m, so a 0.1 m margin keeps the continuous clearance above the radius.
+  double safety_margin_m{0.1};
+  double min_altitude_m{0.3};
+  double max_altitude_m{2.7};
+  double max_velocity_mps{2.5};
+  double max_acceleration_mps2{6.0};
+  double max_jerk_mps3{60.0};
+  double local_map_half_extent_xy_m{6.0};  // box around the planning start (ESDF window 12.8 m)
+  double check_dt_s{0.05};
+  bool check_dynamics{true};
+};
+
+enum class SafetyViolation { kNone, kOutsideMap, kClearance, kAltitude, kDynamics, kNonFinite };
+
+const char* toString(SafetyViolation violation);
+
+class SafetyChecker {
+ public:
+  explicit SafetyChecker(const SafetyConfig& config = SafetyConfig{});
+
+  const SafetyConfig& config() const { return config_; }
+  double requiredClearance() const { return config_.vehicle_radius_m + config_.safety_margin_m; }
+
+  // Centre of the local map range (the planning start position), world frame.
+  void setLocalMapCenter(const Eigen::Vector3d& center_W) { center_W_ = center_W; }
+
+  // One sample: position..jerk, world frame. Never throws. `is_start` marks the planning start
+  // state, which is where the vehicle already is: it only needs clearance >= the radius (the
+  // margin covers the gap between samples, and the start generally lies between two samples of
+  // the previous plan). Every later sample needs radius + margin.
+  SafetyViolation checkSample(const DistanceField& field, const Eigen::Vector3d& p_W,
+                              const Eigen::Vector3d& v_W, const Eigen::Vector3d& a_W,
+                              const Eigen::Vector3d& j_W, bool is_start = false) const;
+
+  // A polynomial piece sampled every check_dt_s (and at its end). `starts_at_start`: the piece
+  // begins at the planning start state (see checkSample).
+  SafetyViolation checkPiece(const DistanceField& field, const PieceCoeffs& coeffs_W,
+                             double duration_s, bool starts_at_start = false) const;
+
+  // Every piece of a trajectory, plus its validity (finite coefficients, 1..32 pieces). The
+  // trajectory is taken to begin at the planning start state.
+  SafetyViolation checkTrajectory(const DistanceField& field, const Trajectory& trajectory) const;
+
+ private:
+  SafetyConfig config_;
+  Eigen::Vector3d center_W_{Eigen::Vector3d::Zero()};
+};
+
+// Position, velocity, acceleration and jerk of a piece at local time t (columns 0..3), computed
+// with one basis matrix so callers can precompute it for fixed sample times.
+using KinematicBasis = Eigen::Matrix<double, kNumPolynomialCoeffs, 4>;
+KinematicBasis kinematicBasis(double t_s);
+
+// Position (and velocity when v_W is non-null) of a piece at local time t by Horner's rule: the
+// hot-path evaluation (no pow).
+inline Eigen::Vector3d positionAt(const PieceCoeffs& c, double t_s,
+                                  Eigen::Vector3d* v_W = nullptr) {
+  Eigen::Vector3d p = c.col(kMaxPolynomialDegree);
+  Eigen::Vector3d v = kMaxPolynomialDegree * c.col(kMaxPolynomialDegree);
+  for (int k = kMaxPolynomialDegree - 1; k >= 1; --k) {
+    p = p * t_s + c.col(k);
+    v = v * t_s + static_cast<double>(k) * c.col(k);
+  }
+  p = p * t_s + c.col(0);
+  if (v_W != nullptr) {
+    *v_W = v;
+  }
+  return p;
+}
+
+}  // namespace trustfly::planner

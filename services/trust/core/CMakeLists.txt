@@ -1,0 +1,12 @@
+# trustfly_trust_core: the MPD trust model (eqs. (4)-(19)), config loader, replay and parameter
+# fit. Middleware-free: never links DDS.
+add_library(trustfly_trust_core
+  src/trust_model.cpp
+  src/trust_config.cpp
+  src/replay.cpp
+  src/fit.cpp
+)
+add_library(trustfly::trust_core ALIAS trustfly_trust_core)
+target_include_directories(trustfly_trust_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(trustfly_trust_core PUBLIC trustfly::common Eigen3::Eigen
+                                          PRIVATE trustfly::options)

@@ -1,0 +1,371 @@
+#include "trustfly/operator/synthetic_pilot.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <vector>
+
+#include "trustfly/operator/prng.hpp"
+
+namespace trustfly::op {
+namespace {
+
+constexpr double kDt = 0.05;  // 20 Hz, the planning loop rate
+
+// A pilot with round numbers, so scene geometry in the tests is easy to reason about.
+PilotProfile testProfile() {
+  PilotProfile p;
+  p.id = 1;
+  p.seed = 1234;
+  p.reaction_time_s = 0.3;
+  p.cruise_speed_mps = 2.0;
+  p.cautious_speed_mps = 0.8;
+  p.heading_tolerance_rad = 0.12;
+  p.turn_gain_per_s = 1.0;
+  p.turn_lead_s = 0.4;
+  p.clearance_tolerance_m = 0.7;
+  p.time_to_contact_tolerance_s = 1.6;
+  p.stall_window_s = 3.0;
+  p.stall_progress_fraction = 0.4;
+  p.altitude_target_m = 1.0;
+  p.altitude_tolerance_m = 0.3;
+  p.tree_noise_per_m = 0.03;
+  p.heading_noise_rad = 0.01;
+  p.stick_noise_fraction = 0.05;
+  return p;
+}
+
+ForestWorld emptyWorld() { return ForestWorld{}; }
+
+// Uniform random forest like the simulator's (SPEC 3.1), written here so the test stands alone.
+ForestWorld randomForest(int trees, std::uint64_t seed) {
+  ForestWorld world;
+  world.seed = seed;
+  Prng rng(seed);
+  for (int i = 0; i < trees; ++i) {
+    Tree t;
+    t.x_m = rng.uniform(world.start_zone_x_m, world.goal_zone_x_m);
+    t.y_m = rng.uniform(-0.5 * world.width_m, 0.5 * world.width_m);
+    t.radius_m = rng.uniform(0.15, 0.35);
+    t.height_m = rng.uniform(3.0, 6.0);
+    world.trees.push_back(t);
+  }
+  return world;
+}
+
+VehicleObservation obsAt(double t, double x, double y, double yaw, double speed) {
+  VehicleObservation o;
+  o.stamp_s = t;
+  o.position_W = Eigen::Vector3d(x, y, 1.0);
+  o.velocity_W = Eigen::Vector3d(speed * std::cos(yaw), speed * std::sin(yaw), 0.0);
+  o.yaw_rad = yaw;
+  return o;
+}
+
+struct Step {
+  double t_s;
+  StickCommand command;
+  std::uint64_t inputs;
+};
+
+// Open loop: the vehicle motion is scripted (does not depend on the stick).
+std::vector<Step> flyScripted(SyntheticPilot* pilot, double duration_s,
+                              const std::function<VehicleObservation(double)>& motion) {
+  std::vector<Step> steps;
+  for (int k = 0; k * kDt <= duration_s; ++k) {
+    const double t = k * kDt;
+    const StickCommand c = pilot->update(t, motion(t));
+    steps.push_back({t, c, pilot->inputCount()});
+  }
+  return steps;
+}
+
+// Closed loop: a kinematic unicycle that follows the stick exactly (no planner).
+struct FlightResult {
+  bool reached{false};
+  bool collided{false};
+  double time_s{0.0};
+  std::uint64_t inputs{0};
+  std::vector<Step> steps;
+};
+
+FlightResult flyClosedLoop(SyntheticPilot* pilot, const ForestWorld& world, double max_time_s,
+                           double body_radius_m = 0.15) {
+  FlightResult r;
+  double x = 1.5, y = 0.0, z = 1.0, yaw = 0.0;
+  StickCommand c;
+  for (int k = 0; k * kDt <= max_time_s; ++k) {
+    const double t = k * kDt;
+    VehicleObservation o;
+    o.stamp_s = t;
+    o.position_W = Eigen::Vector3d(x, y, z);
+    o.velocity_W = Eigen::Vector3d(c.forward_mps * std::cos(yaw), c.forward_mps * std::sin(yaw),
+                                   c.vertical_mps);
+    o.yaw_rad = yaw;
+    c = pilot->update(t, o);
+    r.steps.push_back({t, c, pilot->inputCount()});
+    yaw += c.yaw_rate_radps * kDt;
+    x += c.forward_mps * std::cos(yaw) * kDt;
+    y += c.forward_mps * std::sin(yaw) * kDt;
+    z += c.vertical_mps * kDt;
+    for (const Tree& tree : world.trees) {
+      if (std::hypot(x - tree.x_m, y - tree.y_m) < tree.radius_m + body_radius_m) {
+        r.collided = true;
+      }
+    }
+    if (x >= world.length_m) {
+      r.reached = true;
+      r.time_s = t;
+      break;
+    }
+  }
+  r.inputs = pilot->inputCount();
+  return r;
+}
+
+bool sameSteps(const std::vector<Step>& a, const std::vector<Step>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i].command != b[i].command || a[i].inputs != b[i].inputs) return false;
+  }
+  return true;
+}
+
+// ---- Determinism ---------------------------------------------------------------------------
+
+TEST(SyntheticPilot, SameProfileAndSeedGiveIdenticalInputsForTheSameMotion) {
+  // GIVEN a medium forest and a scripted weaving flight along the forest
+  const ForestWorld world = randomForest(100, 7);
+  const PilotProfile profile = generatePilotProfiles()[3];
+  auto motion = [](double t) {
+    const double yaw = 0.4 * std::sin(0.5 * t);
+    return obsAt(t, 1.5 + 1.5 * t, 3.0 * std::sin(0.2 * t), yaw, 1.5);
+  };
+  // WHEN two pilots with the same profile and seed fly it, and a third with another seed
+  SyntheticPilot a(profile, world, 42), b(profile, world, 42), c(profile, world, 43);
+  const std::vector<Step> sa = flyScripted(&a, 40.0, motion);
+  const std::vector<Step> sb = flyScripted(&b, 40.0, motion);
+  const std::vector<Step> sc = flyScripted(&c, 40.0, motion);
+  // THEN the first two give the identical command sequence (bit for bit), the third differs
+  EXPECT_TRUE(sameSteps(sa, sb));
+  EXPECT_GT(a.inputCount(), 3u);
+  EXPECT_EQ(a.inputCount(), b.inputCount());
+  EXPECT_EQ(a.trust(), b.trust());
+  EXPECT_FALSE(sameSteps(sa, sc));
+}
+
+TEST(SyntheticPilot, ClosedLoopFlightIsDeterministic) {
+  const ForestWorld world = randomForest(100, 11);
+  const PilotProfile profile = generatePilotProfiles()[0];
+  SyntheticPilot a(profile, world, 5), b(profile, world, 5);
+  const FlightResult ra = flyClosedLoop(&a, world, 60.0);
+  const FlightResult rb = flyClosedLoop(&b, world, 60.0);
+  EXPECT_TRUE(sameSteps(ra.steps, rb.steps));
+  EXPECT_EQ(ra.inputs, rb.inputs);
+}
+
+TEST(SyntheticPilot, ActsOnlyAfterItsReactionTime) {
+  PilotProfile profile = testProfile();
+  profile.reaction_time_s = 0.45;
+  SyntheticPilot pilot(profile, emptyWorld(), 1);
+  const std::vector<Step> s =
+      flyScripted(&pilot, 1.0, [](double t) { return obsAt(t, 1.5, 0.0, 0.0, 0.0); });
+  for (const Step& step : s) {
+    if (step.t_s < 0.45 - 1e-9) {
+      EXPECT_EQ(step.command, centredStick()) << step.t_s;
+    }
+  }
+  EXPECT_GT(s.back().command.forward_mps, 1.5);  // then full forward
+  EXPECT_EQ(pilot.lastReason(), CorrectionReason::kStart);
+}
+
+TEST(SyntheticPilot, NonFiniteObservationsAreDroppedAndCounted) {
+  SyntheticPilot pilot(testProfile(), emptyWorld(), 1);
+  VehicleObservation bad = obsAt(0.0, 1.5, 0.0, 0.0, 0.0);
+  bad.yaw_rad = std::nan("");
+  const StickCommand c = pilot.update(0.0, bad);
+  EXPECT_TRUE(c.isFinite());
+  EXPECT_EQ(pilot.droppedObservations(), 1u);
+}
+
+TEST(SyntheticPilot, StepPublishesSequenceSourceAndInputCount) {
+  SyntheticPilot pilot(testProfile(), emptyWorld(), 1);
+  std::uint64_t new_inputs = 0;
+  OperatorInputSample last;
+  for (int k = 0; k < 40; ++k) {
+    last = pilot.step(k * kDt, obsAt(k * kDt, 1.5 + 2.0 * k * kDt, 0.0, 0.0, 2.0));
+    EXPECT_EQ(last.sequence, static_cast<std::uint64_t>(k + 1));
+    EXPECT_EQ(last.source, InputSource::kSynthetic);
+    new_inputs += last.is_new_input ? 1 : 0;
+  }
+  EXPECT_EQ(last.input_count, pilot.inputCount());
+  EXPECT_EQ(new_inputs, pilot.inputCount());
+  EXPECT_EQ(last.command, pilot.command());
+}
+
+// ---- Chosen direction points into free space ------------------------------------------------
+
+// Does the straight corridor of half-width w from p along heading h (up to length L) touch a
+// true tree? Brute force against the world (not the pilot's noisy belief).
+bool corridorHitsTree(const ForestWorld& world, const Eigen::Vector3d& p, double h, double w,
+                      double length) {
+  for (double s = 0.0; s <= length; s += 0.02) {
+    const double x = p.x() + s * std::cos(h), y = p.y() + s * std::sin(h);
+    for (const Tree& tree : world.trees) {
+      if (std::hypot(x - tree.x_m, y - tree.y_m) < tree.radius_m + w) return true;
+    }
+  }
+  return false;
+}
+
+TEST(SyntheticPilot, ChoosesTheOnlyGapInAWallOfTrees) {
+  // GIVEN a wall of trunks at x = 10 every 0.6 m across the course, with one 3 m gap centred
+  // at y = +3, and the vehicle hovering at (4, 0) facing +x (the gap is 26 deg to the left)
+  ForestWorld world;
+  for (double y = -10.0; y <= 10.0; y += 0.6) {
+    if (std::abs(y - 3.0) < 1.5) continue;
+    world.trees.push_back(Tree{10.0, y, 0.2, 4.0});
+  }
+  SyntheticPilot pilot(testProfile(), world, 3);
+  // WHEN it looks for a while
+  flyScripted(&pilot, 1.0, [](double t) { return obsAt(t, 4.0, 0.0, 0.0, 0.0); });
+  // THEN its intent goes through the gap: the corridor (vehicle radius 0.25 m) along the intent
+  // crosses the wall without touching a true trunk, and it turns the stick towards it (left)
+  ASSERT_TRUE(pilot.hasIntent());
+  const Eigen::Vector3d p(4.0, 0.0, 1.0);
+  const double h = pilot.intentHeading();
+  EXPECT_FALSE(corridorHitsTree(world, p, h, 0.25, 8.0)) << "intent " << h;
+  EXPECT_GT(h, 0.2);
+  EXPECT_GT(pilot.command().yaw_rate_radps, 0.0);
+  // AND straight ahead (its heading before) would have hit the wall
+  EXPECT_TRUE(corridorHitsTree(world, p, 0.0, 0.25, 8.0));
+}
+
+TEST(SyntheticPilot, TurnsAwayFromATreeStraightAhead) {
+  // GIVEN one tree 5 m straight ahead on the course centre line
+  ForestWorld world;
+  world.trees.push_back(Tree{8.0, 0.0, 0.3, 4.0});
+  SyntheticPilot pilot(testProfile(), world, 9);
+  flyScripted(&pilot, 1.0, [](double t) { return obsAt(t, 3.0, 0.0, 0.0, 0.0); });
+  // THEN the intent passes the tree with clearance, close to the goal direction (no detour
+  // beyond what the tree needs), and the stick turns
+  const Eigen::Vector3d p(3.0, 0.0, 1.0);
+  const double h = pilot.intentHeading();
+  EXPECT_FALSE(corridorHitsTree(world, p, h, 0.25, 10.0)) << "intent " << h;
+  EXPECT_LT(std::abs(h), 0.6);
+  EXPECT_NE(pilot.command().yaw_rate_radps, 0.0);
+  EXPECT_TRUE(corridorHitsTree(world, p, 0.0, 0.25, 10.0));
+}
+
+TEST(SyntheticPilot, HoldsTheStickInAnEmptyForest) {
+  // GIVEN no trees and a vehicle flying exactly the pilot's intent (straight +x at 2 m/s)
+  SyntheticPilot pilot(testProfile(), emptyWorld(), 2);
+  flyScripted(&pilot, 20.0, [](double t) { return obsAt(t, 1.5 + 2.0 * t, 0.0, 0.0, 2.0); });
+  // THEN it deflects once (full forward at start) and then holds: a satisfied pilot is quiet
+  EXPECT_EQ(pilot.inputCount(), 1u);
+}
+
+TEST(SyntheticPilot, CorrectsWhenProgressStallsButNotAtEveryStep) {
+  // GIVEN an empty forest and a vehicle that hovers at x = 10 whatever the stick says (as if the
+  // planner refused to move)
+  SyntheticPilot pilot(testProfile(), emptyWorld(), 6);
+  bool saw_stall = false;
+  for (int k = 0; k * kDt <= 20.0; ++k) {
+    pilot.update(k * kDt, obsAt(k * kDt, 10.0, 0.0, 0.0, 0.0));
+    saw_stall = saw_stall || pilot.lastReason() == CorrectionReason::kStall;
+  }
+  // THEN it re-deflects because nothing happens (a stall correction), about once per stall
+  // window (3 s), not at every 20 Hz step
+  EXPECT_TRUE(saw_stall);
+  EXPECT_GE(pilot.inputCount(), 3u);
+  EXPECT_LE(pilot.inputCount(), 15u);
+}
+
+// ---- Trust ----------------------------------------------------------------------------------
+
+double firstCorrectionAfterStart(const std::vector<Step>& steps) {
+  for (std::size_t i = 1; i < steps.size(); ++i) {
+    if (steps[i].inputs >= 2 && steps[i - 1].inputs < 2) return steps[i].t_s;
+  }
+  return 1e9;
+}
+
+TEST(SyntheticPilot, LowerTrustCorrectsAHeadingDriftEarlier) {
+  // GIVEN an empty forest and a vehicle whose heading drifts left at 0.05 rad/s while the
+  // pilot wants +x; two pilots differing only in their trust (alpha_h^C = T(0))
+  PilotProfile trusting = testProfile(), wary = testProfile();
+  trusting.trust.initial_trust = 0.9;
+  wary.trust.initial_trust = 0.3;
+  auto motion = [](double t) { return obsAt(t, 1.5 + 2.0 * t, 0.0, 0.05 * t, 2.0); };
+  SyntheticPilot a(trusting, emptyWorld(), 4), b(wary, emptyWorld(), 4);
+  const double t_trusting = firstCorrectionAfterStart(flyScripted(&a, 10.0, motion));
+  const double t_wary = firstCorrectionAfterStart(flyScripted(&b, 10.0, motion));
+  // THEN both correct, the wary one clearly earlier (tolerance scaled by T / 0.75)
+  EXPECT_LT(t_trusting, 10.0);
+  EXPECT_LT(t_wary + 0.5, t_trusting) << t_wary << " vs " << t_trusting;
+  EXPECT_LT(b.trust(), a.trust());
+}
+
+TEST(SyntheticPilot, LowerTrustReactsToANearbyTreeEarlier) {
+  // GIVEN a tree 0.9 m beside the straight path at x = 14, flown at 2 m/s
+  ForestWorld world;
+  world.trees.push_back(Tree{14.0, 0.9, 0.2, 4.0});
+  PilotProfile trusting = testProfile(), wary = testProfile();
+  trusting.trust.initial_trust = 0.9;
+  wary.trust.initial_trust = 0.3;
+  auto motion = [](double t) { return obsAt(t, 1.5 + 2.0 * t, 0.0, 0.0, 2.0); };
+  SyntheticPilot a(trusting, world, 4), b(wary, world, 4);
+  const double t_trusting = firstCorrectionAfterStart(flyScripted(&a, 7.0, motion));
+  const double t_wary = firstCorrectionAfterStart(flyScripted(&b, 7.0, motion));
+  // THEN the wary pilot corrects first (it wants more clearance and more time to contact)
+  EXPECT_LT(t_wary, 7.0);
+  EXPECT_LT(t_wary, t_trusting) << t_wary << " vs " << t_trusting;
+}
+
+TEST(SyntheticPilot, OwnTrustFollowsWhatItPerceives) {
+  // GIVEN the same pilot flying a clear course and one rushing at 2 m/s past a row of trunks
+  // 0.5 m off its path (perceived safety low, visibility partly occluded)
+  ForestWorld row;
+  for (double x = 6.0; x < 40.0; x += 1.5) row.trees.push_back(Tree{x, 0.5, 0.2, 4.0});
+  auto motion = [](double t) { return obsAt(t, 1.5 + 2.0 * t, 0.0, 0.0, 2.0); };
+  SyntheticPilot clear(testProfile(), emptyWorld(), 8), scared(testProfile(), row, 8);
+  flyScripted(&clear, 15.0, motion);
+  flyScripted(&scared, 15.0, motion);
+  // THEN the MPD updates (eqs. 16-19, one per second) raise trust above T(0) = 0.5 on the clear
+  // course and lower it past the trunks
+  EXPECT_GE(clear.trustState().k, 10);
+  EXPECT_GT(clear.trust(), 0.6);
+  EXPECT_LT(scared.trust(), 0.5);
+  EXPECT_LT(scared.toleranceScale(), clear.toleranceScale());
+}
+
+// ---- Closed-loop sanity --------------------------------------------------------------------
+
+TEST(SyntheticPilot, FliesAUnicycleThroughMediumForestsWithoutHittingTrees) {
+  // GIVEN 20 random forests of 100 trees and the 15 generated pilots in turn, each flying a
+  // kinematic unicycle that follows its stick exactly (no planner help at all)
+  const std::vector<PilotProfile> profiles = generatePilotProfiles();
+  int reached = 0, clean = 0;
+  const int flights = 20;
+  for (int i = 0; i < flights; ++i) {
+    const ForestWorld world = randomForest(100, 100 + i);
+    SyntheticPilot pilot(profiles[i % profiles.size()], world, 1000 + i);
+    const FlightResult r = flyClosedLoop(&pilot, world, 150.0);
+    reached += r.reached ? 1 : 0;
+    clean += (r.reached && !r.collided) ? 1 : 0;
+    // THEN every flight uses a sensible number of inputs (a novice, not 0 and not 1000)
+    EXPECT_GE(r.inputs, 5u) << "flight " << i;
+    EXPECT_LE(r.inputs, 200u) << "flight " << i;
+    std::printf("flight %2d: reached=%d collided=%d t=%.1f s inputs=%llu trust=%.3f\n", i,
+                r.reached, r.collided, r.time_s, static_cast<unsigned long long>(r.inputs),
+                pilot.trust());
+  }
+  // AND most reach x = 70 without touching a tree (16/20 at the time of writing; the pilot
+  // alone, with its reaction delay and noisy perception, has no planner to keep it clear)
+  EXPECT_GE(clean, 14);
+  EXPECT_GE(reached, 19);
+}
+
+}  // namespace
+}  // namespace trustfly::op

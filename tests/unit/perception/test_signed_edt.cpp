@@ -1,0 +1,169 @@
+// SignedEdt: exactness against brute force, and accuracy against analytic geometry.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "analytic_world.hpp"
+#include "trustfly/common/esdf_view.hpp"
+#include "trustfly/perception/signed_edt.hpp"
+
+namespace trustfly::perception {
+namespace {
+
+TEST(SignedEdt, GivenRandomGridWhenTransformedThenSquaredDistancesEqualBruteForce) {
+  const Eigen::Vector3i size(13, 11, 9);
+  const int n = size.prod();
+  for (unsigned seed : {1u, 2u, 3u}) {
+    // GIVEN a random binary grid
+    std::mt19937 rng(seed);
+    std::bernoulli_distribution occ(seed == 3 ? 0.7 : 0.08);
+    std::vector<std::uint8_t> grid(n);
+    for (auto& g : grid) g = occ(rng);
+    SignedEdt edt(size);
+    std::vector<float> out(n);
+    // WHEN transformed
+    edt.compute(grid.data(), 0.1, 100.0f, nullptr, out.data());
+    // THEN every squared distance equals the brute-force minimum over all voxels of the other kind
+    auto at = [&](int x, int y, int z) { return x + size.x() * (y + size.y() * z); };
+    for (int z = 0; z < size.z(); ++z)
+      for (int y = 0; y < size.y(); ++y)
+        for (int x = 0; x < size.x(); ++x) {
+          float best_occ = SignedEdt::kInfinity, best_free = SignedEdt::kInfinity;
+          for (int c = 0; c < size.z(); ++c)
+            for (int b = 0; b < size.y(); ++b)
+              for (int a = 0; a < size.x(); ++a) {
+                const float d2 = float((a - x) * (a - x) + (b - y) * (b - y) + (c - z) * (c - z));
+                (grid[at(a, b, c)] ? best_occ : best_free) =
+                    std::min(grid[at(a, b, c)] ? best_occ : best_free, d2);
+              }
+          const int i = at(x, y, z);
+          ASSERT_EQ(edt.squaredDistanceToOccupied()[i], best_occ) << x << "," << y << "," << z;
+          if (grid[i]) {
+            ASSERT_EQ(edt.squaredDistanceToFree()[i], best_free);
+            ASSERT_NEAR(out[i], -(std::sqrt(best_free) - 1.0) * 0.1, 1e-6);
+          } else {
+            ASSERT_NEAR(out[i], std::sqrt(best_occ) * 0.1, 1e-6);
+          }
+        }
+  }
+}
+
+TEST(SignedEdt, GivenEmptyOrFullGridWhenTransformedThenValuesClampToMaxDistance) {
+  const Eigen::Vector3i size(5, 4, 3);
+  SignedEdt edt(size);
+  std::vector<std::uint8_t> grid(60, 0);
+  std::vector<float> out(60);
+  edt.compute(grid.data(), 0.1, 7.5f, nullptr, out.data());
+  for (float v : out) EXPECT_EQ(v, 7.5f);
+  std::fill(grid.begin(), grid.end(), 1);
+  edt.compute(grid.data(), 0.1, 7.5f, nullptr, out.data());
+  for (float v : out) EXPECT_EQ(v, -7.5f);
+  // A per-layer bound (the analytic ground) caps every value of its layer.
+  std::fill(grid.begin(), grid.end(), 0);
+  const float bound[3] = {-0.05f, 0.05f, 0.15f};
+  edt.compute(grid.data(), 0.1, 7.5f, bound, out.data());
+  for (int i = 0; i < 60; ++i) EXPECT_EQ(out[i], bound[i / 20]);
+}
+
+struct ErrorStats {
+  double rmse_voxels{0.0};
+  double max_voxels{0.0};
+  int inside_checked{0};
+};
+
+// Voxelises `world` the way the sensor path does (a voxel is occupied when it contains obstacle
+// matter: the surface passes within half a voxel of its centre), transforms it and measures the
+// error against the exact distance outside obstacles, at voxel centres and at random points
+// through EsdfView; asserts the sign deep inside. "Outside" means beyond the surface voxel layer
+// (true distance >= res/2): inside that layer the grid cannot tell obstacle from gap (two trunks
+// closer than a voxel merge), which is the resolution limit, not an EDT error.
+ErrorStats measure(const testing::World& world, unsigned seed) {
+  const double res = 0.1;
+  const Eigen::Vector3i size(64, 64, 32);
+  const Eigen::Vector3d origin(0.05, 0.05, 0.05);  // centre of voxel (0,0,0)
+  const Eigen::Vector3d hi = origin + (size.cast<double>().array() - 1).matrix() * res;
+  const int n = size.prod();
+  SignedEdt edt(size);
+  std::vector<std::uint8_t> grid(n);
+  std::vector<float> out(n);
+  std::vector<double> truth(n);
+  for (int z = 0; z < size.z(); ++z)
+    for (int y = 0; y < size.y(); ++y)
+      for (int x = 0; x < size.x(); ++x) {
+        const int i = x + size.x() * (y + size.y() * z);
+        truth[i] = world.sd(origin + Eigen::Vector3d(x, y, z) * res);
+        grid[i] = truth[i] < 0.5 * res;
+      }
+  edt.compute(grid.data(), res, 100.0f, nullptr, out.data());
+  ErrorStats stats;
+  double sq = 0.0;
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    if (truth[i] >= 0.5 * res) {
+      const double e = (out[i] - truth[i]) / res;
+      sq += e * e;
+      stats.max_voxels = std::max(stats.max_voxels, std::abs(e));
+      ++count;
+    } else if (truth[i] < -0.5 * res) {
+      EXPECT_LT(out[i], 0.0f) << "voxel " << i;
+    }
+  }
+  const EsdfView view(out.data(), size, origin, res);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> ux(origin.x(), hi.x()), uy(origin.y(), hi.y()),
+      uz(origin.z(), hi.z());
+  for (int k = 0; k < 20000; ++k) {
+    const Eigen::Vector3d p(ux(rng), uy(rng), uz(rng));
+    const double t = world.sd(p);
+    double d = 0.0;
+    EXPECT_TRUE(view.distance(p, &d));
+    if (t >= 0.5 * res) {
+      const double e = (d - t) / res;
+      sq += e * e;
+      stats.max_voxels = std::max(stats.max_voxels, std::abs(e));
+      ++count;
+    } else if (t < -1.4 * res) {  // all 8 interpolation corners are strictly inside
+      EXPECT_LT(d, 0.0) << "inside point with non-negative distance";
+      ++stats.inside_checked;
+    }
+  }
+  stats.rmse_voxels = std::sqrt(sq / count);
+  std::printf("seed %u: rmse %.3f max %.3f voxels\n", seed, stats.rmse_voxels, stats.max_voxels);
+  return stats;
+}
+
+TEST(SignedEdt, GivenRandomCylinderAndBoxWorldsWhenTransformedThenErrorIsBelowHalfVoxelRms) {
+  const Eigen::Vector3d lo(0.05, 0.05, 0.05), hi(6.35, 6.35, 3.15);
+  for (unsigned seed = 11; seed < 15; ++seed) {
+    // GIVEN capped vertical cylinders and z-rotated boxes
+    const ErrorStats s = measure(testing::randomWorld(seed, lo, hi, 5, 3), seed);
+    // THEN RMSE < 1/2 voxel and max < 1 voxel outside; negative inside (checked in measure)
+    EXPECT_LT(s.rmse_voxels, 0.5) << "seed " << seed;
+    EXPECT_LT(s.max_voxels, 1.0) << "seed " << seed;
+    EXPECT_GT(s.inside_checked, 50);
+  }
+}
+
+TEST(SignedEdt, GivenAxisAlignedBoxCornersWhenTransformedThenErrorStaysBelowOneVoxel) {
+  // GIVEN the worst case of a binary grid: box corners at every sub-voxel phase
+  for (unsigned seed = 21; seed < 24; ++seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    testing::World world;
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d half(0.2 + 0.5 * u(rng), 0.2 + 0.5 * u(rng), 0.2 + 0.4 * u(rng));
+      world.boxes.push_back(
+          {Eigen::Vector3d(1.0 + 1.4 * k + 0.1 * u(rng), 1.0 + 4.3 * u(rng), 1.0 + 1.0 * u(rng)),
+           half, 0.0});
+    }
+    const ErrorStats s = measure(world, seed);
+    EXPECT_LT(s.rmse_voxels, 0.5) << "seed " << seed;
+    EXPECT_LT(s.max_voxels, 1.0) << "seed " << seed;
+  }
+}
+
+}  // namespace
+}  // namespace trustfly::perception

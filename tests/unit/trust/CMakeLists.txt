@@ -1,0 +1,8 @@
+# Unit tests of the MPD trust core (services/trust/core): equations, replay, config, fit.
+trustfly_add_gtest(NAME test_trust
+  SOURCES test_trust_model.cpp test_trust_replay.cpp test_trust_fit.cpp
+  LIBS trustfly::trust_core
+  LABELS unit
+  TIMEOUT 60)
+target_compile_definitions(test_trust PRIVATE
+  TRUSTFLY_TRUST_CONFIG_YAML="${CMAKE_CURRENT_SOURCE_DIR}/../../../services/trust/config/trust.yaml")
