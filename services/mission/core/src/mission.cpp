@@ -78,7 +78,7 @@ MissionResult runBatchMission(const MissionSetup& setup, const MissionConfigs& c
   PlannerStage planner(planner_config, loop.planner_stage, configs.trust);
   op::SyntheticPilot pilot(configs.pilots[static_cast<size_t>(setup.id.pilot - 1)], result.world,
                            setup.id.seed, configs.pilot);
-  MetricsRecorder recorder(result.world.length_m);
+  MetricsRecorder recorder(setup.goal_x_m > 0.0 ? setup.goal_x_m : result.world.length_m);
   simulator::DepthFrame frame;
 
   const int steps_per_state =

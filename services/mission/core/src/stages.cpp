@@ -56,6 +56,10 @@ const TrustSnapshot& TrustEstimator::sample(double t_s, std::uint64_t sequence,
     return snapshot_;
   }
   const trust::TrustUpdate u = trust::addTrustSample(config_, &state_, f->safety, f->visibility, t_s);
+  if (!u.accepted) {
+    ++snapshot_.skipped_samples;  // non-finite or out-of-range factors never reach the filter
+    return snapshot_;
+  }
   snapshot_.safety = f->safety;
   snapshot_.visibility = f->visibility;
   snapshot_.is_update = u.updated;

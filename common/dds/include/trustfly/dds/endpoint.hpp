@@ -177,9 +177,16 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     size_t n = 0;
     while (reader_->take(data, infos) == ReturnCode_t::RETCODE_OK) {
       for (eprosima::fastdds::dds::LoanableCollection::size_type i = 0; i < infos.length(); ++i) {
-        if (infos[i].valid_data) {
+        // Over data sharing the writer may recycle a sample a slow reader still holds: skip one
+        // already overwritten, and count one overwritten while fn read it (its result is suspect).
+        if (infos[i].valid_data && reader_->is_sample_valid(&data[i], &infos[i])) {
           fn(data[i]);
           ++n;
+          if (!reader_->is_sample_valid(&data[i], &infos[i])) {
+            overwritten_.fetch_add(1);
+          }
+        } else if (infos[i].valid_data) {
+          overwritten_.fetch_add(1);
         }
       }
       reader_->return_loan(data, infos);
@@ -199,6 +206,8 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   bool waitForMatched(size_t count, double timeout_s) const {
     return detail::waitUntil([&] { return matched() >= count; }, timeout_s);
   }
+  // Loaned samples the writer recycled before or while they were read (takeLoaned).
+  uint64_t overwritten() const { return overwritten_.load(); }
   eprosima::fastdds::dds::DataReader* raw() const { return reader_; }
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
@@ -245,6 +254,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   mutable std::mutex mutex_;
   mutable std::condition_variable cv_;
   std::atomic<uint64_t> received_{0};
+  std::atomic<uint64_t> overwritten_{0};
   std::atomic<int> matched_{0};
 };
 

@@ -43,6 +43,7 @@ LoopConfig loadLoopConfig(const std::string& path);
 struct MissionSetup {
   FlightIdentity id;          // forest density, method, pilot number (1-based), seed
   bool keep_timeline{true};   // fill MissionResult::timeline (20 Hz rows)
+  double goal_x_m{0.0};       // goal line; 0 = the forest's far end (tests fly shorter missions)
 };
 
 struct MissionResult {

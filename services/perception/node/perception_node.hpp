@@ -1,0 +1,101 @@
+// trustfly-perception's DDS node (issue 4 part 3; docs/loop.md step 2): for every PointCloud(n)
+// it integrates the cloud in place (zero-copy, window centred on the sensor) with
+// mission::PerceptionStage, exactly as the batch loop does, and computes the ESDF straight into a
+// loaned LocalEsdf sample published with sequence_number = n and stamp = the cloud's stamp.
+// Occupied voxels go out as sensor_msgs/PointCloud2 at the display period (sim time).
+//
+// Threading: the DDS listener only counts arrivals (Reader in loaned mode); the work runs on the
+// node's own thread, which takes the loaned clouds and processes them in arrival order.
+// Hot path: never throws; malformed, out-of-order and duplicate clouds are dropped and counted.
+#pragma once
+
+#include "trustfly/dds/endpoint.hpp"
+#include "trustfly/mission/stages.hpp"
+#include "trustfly/perception/perception_config.hpp"
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace trustfly::perception {
+
+struct PerceptionNodeOptions {
+  PerceptionConfig config;
+  bool lockstep{false};  // accepted; the node is purely reactive (one ESDF per cloud)
+};
+
+// Counters of the node itself; the mapper's own (MapperStats) count what the core rejected.
+struct PerceptionNodeCounters {
+  std::uint64_t clouds_received{0};        // valid samples taken from the reader
+  std::uint64_t clouds_oversize{0};        // point_count > PointCloud CAPACITY (never read)
+  std::uint64_t clouds_bad_stamp{0};       // nanosec >= 1e9
+  std::uint64_t clouds_out_of_sequence{0}; // sequence_number <= the last one integrated
+  std::uint64_t clouds_rejected_by_mapper{0};  // integrate() false: see MapperStats for why
+  std::uint64_t esdf_published{0};
+  std::uint64_t esdf_loan_failures{0};     // writer pool exhausted: ESDF of that cloud skipped
+  std::uint64_t esdf_failures{0};          // computeEsdf() false or write failed
+  std::uint64_t occupancy_published{0};
+  std::uint64_t last_sequence{0};          // of the last ESDF published
+  double update_ms_max{0.0};               // integrate + ESDF, wall time
+  double update_ms_sum{0.0};
+};
+
+class PerceptionNode {
+ public:
+  // Creates the stage, the readers and writers (throws ConfigError / DdsError at start-up).
+  PerceptionNode(dds::Participant& participant, const PerceptionNodeOptions& options);
+  ~PerceptionNode();
+  PerceptionNode(const PerceptionNode&) = delete;
+  PerceptionNode& operator=(const PerceptionNode&) = delete;
+
+  // Starts the node's thread; stop() joins it. failed() is true after a runtime failure
+  // (an exception escaped the loop; its message in failure()).
+  void start();
+  void stop();
+  bool failed() const { return failed_.load(); }
+  std::string failure() const;
+
+  // After stop(): commits the local window to the global OctoMap and writes it as .bt.
+  bool saveOctomap(const std::string& path, std::string* error);
+
+  PerceptionNodeCounters counters() const;
+  perception::MapperStats mapperStats() const;
+  // One line: node counters + the mapper's rejection counters.
+  std::string summary() const;
+
+ private:
+  using CloudMsg = trustfly_msgs::msg::PointCloud;
+  void loop();
+  void processCloud(const CloudMsg& cloud);
+  void publishOccupancy(const CloudMsg& cloud);
+
+  PerceptionNodeOptions options_;
+  mission::PerceptionStage stage_;
+  mission::EsdfMeta meta_;
+  dds::Writer<trustfly_msgs::msg::LocalEsdfPubSubType> esdf_writer_;
+  dds::Writer<sensor_msgs::msg::PointCloud2PubSubType> occupancy_writer_;
+  dds::Reader<trustfly_msgs::msg::PointCloudPubSubType> cloud_reader_;
+
+  std::vector<Eigen::Vector3f> occupied_;
+  sensor_msgs::msg::PointCloud2 occupancy_msg_;
+  bool have_sequence_{false};
+  std::uint64_t last_cloud_sequence_{0};
+  bool have_display_{false};
+  double last_display_s_{0.0};
+  std::uint64_t reject_logs_{0};
+
+  PerceptionNodeCounters counters_;  // node thread only
+  mutable std::mutex mutex_;         // guards the snapshots below (read from other threads)
+  PerceptionNodeCounters counters_snapshot_;
+  perception::MapperStats mapper_stats_snapshot_;
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> failed_{false};
+  std::string failure_;
+  std::thread thread_;
+};
+
+}  // namespace trustfly::perception
