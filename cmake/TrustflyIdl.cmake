@@ -42,11 +42,13 @@ function(trustfly_generate_idl)
     endforeach()
   endforeach()
 
+  # The file list travels in a file: a CMake list does not survive a command line intact.
+  file(WRITE ${work}/idl_files.txt "${guarded_files}")
   add_custom_command(OUTPUT ${gen_sources} ${gen_headers}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
-    COMMAND ${FASTDDSGEN} -replace -typeros2 -cs -d ${gen_dir} -I ${guarded_dir} ${guarded_files}
-            > ${work}/fastddsgen.log
-    DEPENDS ${guarded_files}
+    COMMAND ${CMAKE_COMMAND} -DFASTDDSGEN=${FASTDDSGEN} -DGEN_DIR=${gen_dir}
+            -DINCLUDE_DIR=${guarded_dir} -DLIST_FILE=${work}/idl_files.txt -DLOG=${work}/fastddsgen.log
+            -P ${PROJECT_SOURCE_DIR}/cmake/RunFastddsgen.cmake
+    DEPENDS ${guarded_files} ${PROJECT_SOURCE_DIR}/cmake/RunFastddsgen.cmake
     COMMENT "fastddsgen: ${ARG_TARGET} (${work}/generated)"
     VERBATIM)
 

@@ -7,7 +7,7 @@ foreach(kind unit integration system)
       get_filename_component(_name ${_dir} NAME)
       # Tests of a component folder are built only when that component is (TRUSTFLY_COMPONENTS).
       set(_enabled FALSE)
-      if(_name STREQUAL "common" OR _name STREQUAL "idl" OR _name STREQUAL "report")
+      if(_name STREQUAL "common" OR _name STREQUAL "idl" OR _name STREQUAL "report" OR _name STREQUAL "ros2_msgs")
         set(_enabled TRUE)
       elseif(_name STREQUAL "dds" OR _name STREQUAL "loopback" OR _name STREQUAL "cyclone_dds")
         set(_enabled ${TRUSTFLY_BUILD_DDS})

@@ -50,9 +50,18 @@ double threadCpuSeconds() {
 }
 
 struct Series {
-  std::vector<double> integrate_ms, esdf_ms, total_ms, display_ms, cpu_total_ms;
+  std::vector<double> integrate_ms, esdf_ms, total_ms, display_ms, cpu_total_ms, cpu_esdf_ms;
   std::vector<double> voxel_visits;
+  double observed_voxels{0.0};  // mean over frames of the window voxels observed (not unknown)
 };
+
+double observedVoxels(const LocalMapper& mapper) {
+  int n = 0;
+  for (int z = 0; z < mapper.size().z(); ++z)
+    for (int y = 0; y < mapper.size().y(); ++y)
+      for (int x = 0; x < mapper.size().x(); ++x) n += mapper.voxelState(x, y, z) >= 0;
+  return double(n);
+}
 
 Series runOurs(const LocalMapper::Config& cfg, const trustfly::ForestWorld& world, int frames,
                std::uint64_t* octomap_writes, std::size_t* occupied_last,
@@ -87,12 +96,16 @@ Series runOurs(const LocalMapper::Config& cfg, const trustfly::ForestWorld& worl
       std::exit(1);
     }
     const double t1 = nowSeconds();
+    const double c1 = threadCpuSeconds();
     mapper.computeEsdf(esdf.data(), esdf.size());
     const double t2 = nowSeconds();
-    s.cpu_total_ms.push_back((threadCpuSeconds() - c0) * 1e3);
+    const double c2 = threadCpuSeconds();
+    s.cpu_total_ms.push_back((c2 - c0) * 1e3);
+    s.cpu_esdf_ms.push_back((c2 - c1) * 1e3);
     if (f % 10 == 0) {
       mapper.occupiedVoxels(&occupied);
       s.display_ms.push_back((nowSeconds() - t2) * 1e3);
+      s.observed_voxels += observedVoxels(mapper);
     }
     s.integrate_ms.push_back((t1 - t0) * 1e3);
     s.esdf_ms.push_back((t2 - t1) * 1e3);
@@ -100,6 +113,7 @@ Series runOurs(const LocalMapper::Config& cfg, const trustfly::ForestWorld& worl
     s.voxel_visits.push_back(double(mapper.stats().voxel_visits - visits_before));
     visits_before = mapper.stats().voxel_visits;
   }
+  s.observed_voxels /= double(s.display_ms.size());
   *octomap_writes = mapper.stats().octomap_writes;
   if (points_per_cloud != nullptr) *points_per_cloud = points / frames;
   mapper.occupiedVoxels(&occupied);
@@ -117,7 +131,10 @@ void addRow(Report* report, const std::string& name, const Series& s) {
                {"total p50 ms", Report::fmt(percentile(s.total_ms, 50))},
                {"total p99 ms", Report::fmt(percentile(s.total_ms, 99))},
                {"total cpu p50 ms", Report::fmt(percentile(s.cpu_total_ms, 50))},
-               {"voxel visits p50", Report::fmt(percentile(s.voxel_visits, 50), 0)}});
+               {"total cpu p99 ms", Report::fmt(percentile(s.cpu_total_ms, 99))},
+               {"esdf cpu p50 ms", Report::fmt(percentile(s.cpu_esdf_ms, 50))},
+               {"voxel visits p50", Report::fmt(percentile(s.voxel_visits, 50), 0)},
+               {"observed voxels", Report::fmt(s.observed_voxels, 0)}});
 }
 
 }  // namespace
@@ -133,7 +150,7 @@ int main(int argc, char** argv) {
   std::uint64_t writes = 0;
   std::size_t occupied = 0;
   const Series ours = runOurs(cfg, world, frames, &writes, &occupied);
-  addRow(&report, "local grid + FH EDT (default: exact rays)", ours);
+  addRow(&report, "local grid + FH EDT (default: deduplicated + bundled rays)", ours);
   report.metric("update_ms_p50", percentile(ours.total_ms, 50));
   report.metric("update_ms_p99", percentile(ours.total_ms, 99));
   report.metric("update_cpu_ms_p50", percentile(ours.cpu_total_ms, 50));
@@ -142,10 +159,26 @@ int main(int argc, char** argv) {
   report.metric("integrate_ms_p99", percentile(ours.integrate_ms, 99));
   report.metric("esdf_ms_p50", percentile(ours.esdf_ms, 50));
   report.metric("esdf_ms_p99", percentile(ours.esdf_ms, 99));
+  report.metric("esdf_cpu_ms_p50", percentile(ours.cpu_esdf_ms, 50));
+  report.metric("integrate_cpu_ms_p50",
+                percentile(ours.cpu_total_ms, 50) - percentile(ours.cpu_esdf_ms, 50));
   report.metric("display_extract_ms_p50", percentile(ours.display_ms, 50));
   report.metric("octomap_writes_per_cloud", double(writes) / frames);
   report.metric("occupied_voxels_in_window", double(occupied));
   report.metric("points_per_cloud", 160.0 * 96.0);
+
+  // ---- ours, every ray cast in full (no end dedupe, no bundling): the coverage reference -----
+  LocalMapper::Config exact = cfg;
+  exact.dedupe_rays = false;
+  const Series ours_exact = runOurs(exact, world, std::max(20, frames / 5), &writes, &occupied);
+  addRow(&report, "local grid + FH EDT (dedupe_rays false: every ray in full)", ours_exact);
+  report.metric("exact_rays_update_ms_p50", percentile(ours_exact.total_ms, 50));
+  report.metric("exact_rays_update_cpu_ms_p50", percentile(ours_exact.cpu_total_ms, 50));
+  // Same frames (the first frames / 5) in both series: the default's coverage of the exact one.
+  {
+    const Series head = runOurs(cfg, world, std::max(20, frames / 5), &writes, &occupied);
+    report.metric("default_observed_over_exact", head.observed_voxels / ours_exact.observed_voxels);
+  }
 
   // ---- ours, hits-only clouds (the simulator's sensor format) --------------------------------
   double hit_points = 0.0;

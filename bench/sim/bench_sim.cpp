@@ -3,7 +3,7 @@
 // (physics at 1 kHz, depth at 15 Hz, 20 Hz ticks) without the other services. One thread.
 #include "trustfly/bench/report.hpp"
 #include "trustfly/simulator/forest_generator.hpp"
-#include "trustfly/simulator/prng.hpp"
+#include "trustfly/common/prng.hpp"
 #include "trustfly/simulator/simulator.hpp"
 
 #include <cmath>
@@ -77,7 +77,7 @@ int main(int argc, char** argv) {
     sc.follow_body_tilt = tilt;
     DepthSensor sensor(sc);
     DepthFrame frame;
-    Xoshiro256 rng(5);
+    Prng rng(5);
     std::vector<double> ms, cpu_ms;
     double points = 0.0;
     for (int i = 0; i < 400; ++i) {

@@ -1,6 +1,6 @@
 #include "trustfly/simulator/forest_generator.hpp"
 
-#include "trustfly/simulator/prng.hpp"
+#include "trustfly/common/prng.hpp"
 
 #include <stdexcept>
 
@@ -46,7 +46,7 @@ ForestWorld generateForest(int tree_count, std::uint64_t seed,
   ForestWorld world;
   world.seed = seed;
   world.trees.reserve(static_cast<size_t>(tree_count));
-  Xoshiro256 rng(seed);
+  Prng rng(seed);
   const double half_width_m = 0.5 * world.width_m;
   for (int i = 0; i < tree_count; ++i) {
     bool placed = false;

@@ -6,7 +6,7 @@
 #include <functional>
 #include <vector>
 
-#include "trustfly/operator/prng.hpp"
+#include "trustfly/common/prng.hpp"
 
 namespace trustfly::op {
 namespace {

@@ -186,6 +186,85 @@ TEST(LocalMapper, GivenEarlyStopWhenRaysConvergeThenRayVoxelsAreFreeOrUnknownNev
   EXPECT_GE(free, 0.9 * total);
 }
 
+TEST(LocalMapper, GivenBundledRaysWhenComparedWithFullCastingThenStatesAgreeOrStayUnknown) {
+  // GIVEN one full-sphere scan of trees and a box, integrated once with every ray cast in full
+  // (dedupe_rays false) and once deduplicated and bundled near the sensor (the default)
+  World world;
+  world.cylinders = {{{1.6, 1.5}, 0.25, -1.0, 3.5}, {{-2.0, 0.7}, 0.2, -1.0, 3.5}};
+  world.boxes = {{{2.5, -1.5, 1.2}, {0.4, 0.3, 0.5}, 0.4}};
+  const Eigen::Vector3d o(0.1, -0.2, 1.4);
+  const auto pts = scan(world, o, 360, 160, 10.0);  // < max_points
+  LocalMapper::Config full_cfg = smallConfig(128, 128);
+  full_cfg.dedupe_rays = false;
+  LocalMapper full(full_cfg), bundled(smallConfig(128, 128));
+  std::string err;
+  ASSERT_TRUE(full.integrate(cloudOf(pts, o, 1.0), &err)) << err;
+  ASSERT_TRUE(bundled.integrate(cloudOf(pts, o, 1.0), &err)) << err;
+  ASSERT_GT(bundled.stats().rays_bundled, 0u);
+  ASSERT_LT(bundled.stats().voxel_visits, full.stats().voxel_visits);
+  // THEN every voxel has the full-casting state or is unknown where full casting saw it free
+  // (bundling only drops repeated traversals), and only a small fraction is left unknown
+  int full_free = 0, lost = 0;
+  for (int z = 0; z < 32; ++z)
+    for (int y = 0; y < 128; ++y)
+      for (int x = 0; x < 128; ++x) {
+        const int a = full.voxelState(x, y, z), b = bundled.voxelState(x, y, z);
+        full_free += a == 0;
+        if (a != b) {
+          ASSERT_EQ(a, 0) << x << "," << y << "," << z;
+          ASSERT_EQ(b, -1) << x << "," << y << "," << z;
+          ++lost;
+        }
+      }
+  EXPECT_LT(lost, 0.03 * full_free) << lost << " of " << full_free;
+  // ...so with unknown_as free the ESDFs are identical
+  std::vector<float> ea(full.numVoxels()), eb(bundled.numVoxels());
+  ASSERT_TRUE(full.computeEsdf(ea.data(), ea.size()));
+  ASSERT_TRUE(bundled.computeEsdf(eb.data(), eb.size()));
+  EXPECT_EQ(ea, eb);
+}
+
+TEST(LocalMapper, GivenScrollsAndCloudsWhenEsdfComputedThenItIsTheEdtOfTheVoxelStates) {
+  // GIVEN clouds integrated between window moves, under both unknown policies (the ESDF's
+  // occupancy bytes are kept up to date incrementally, not rebuilt from the log-odds)
+  World world;
+  world.cylinders = {{{1.6, 1.5}, 0.25, -1.0, 3.5}, {{3.0, -0.8}, 0.3, -1.0, 3.5}};
+  for (const char* policy : {"free", "occupied"}) {
+    LocalMapper::Config cfg = smallConfig();
+    cfg.unknown_as = policy;
+    LocalMapper mapper(cfg);
+    std::string err;
+    for (int k = 0; k < 6; ++k) {
+      const Eigen::Vector3d o(0.37 * k, 0.11 * k - 0.3, 1.5);
+      mapper.recenter(o);
+      const auto pts = scan(world, o, 180, 60, 10.0);
+      ASSERT_TRUE(mapper.integrate(cloudOf(pts, o, 0.1 * k), &err)) << err;
+    }
+    // WHEN the ESDF is computed
+    std::vector<float> esdf(mapper.numVoxels());
+    ASSERT_TRUE(mapper.computeEsdf(esdf.data(), esdf.size()));
+    // THEN it equals a fresh SignedEdt of the voxel states (unknown per policy) with the ground
+    const Eigen::Vector3i size = mapper.size();
+    std::vector<std::uint8_t> occ(mapper.numVoxels());
+    std::vector<float> bound(size.z());
+    const bool unknown_occupied = std::string(policy) == "occupied";
+    for (int z = 0; z < size.z(); ++z) {
+      bound[z] = float((mapper.windowOffset().z() + z + 0.5) * cfg.resolution_m - cfg.ground_z_m);
+      for (int y = 0; y < size.y(); ++y)
+        for (int x = 0; x < size.x(); ++x) {
+          const int s = mapper.voxelState(x, y, z);
+          occ[x + size.x() * (y + size.y() * z)] = s == 1 || (s == -1 && unknown_occupied);
+        }
+    }
+    SignedEdt edt(size);
+    std::vector<float> expected(mapper.numVoxels());
+    edt.compute(occ.data(), cfg.resolution_m, float(cfg.max_distance_m), bound.data(),
+                expected.data());
+    EXPECT_EQ(esdf, expected) << policy;
+    EXPECT_GT(mapper.stats().window_shifts, 3u);
+  }
+}
+
 TEST(LocalMapper, GivenManyCloudsWhenStampsWrapThenEveryCloudStillUpdatesTheMap) {
   // GIVEN more clouds than the per-voxel stamp byte can count (it wraps every 127 clouds)
   LocalMapper mapper(smallConfig());

@@ -51,6 +51,47 @@ TEST(SignedEdt, GivenRandomGridWhenTransformedThenSquaredDistancesEqualBruteForc
   }
 }
 
+TEST(SignedEdt, GivenSparseLongGridsInSequenceWhenTransformedThenSquaredDistancesEqualBruteForce) {
+  // GIVEN one transform object fed three different grids in a row: long lines (squared
+  // distances up to ~40^2, the integer envelope), few occupied voxels (the skipped inside lines
+  // and blocks) and a solid block (deep inside distances)
+  const Eigen::Vector3i size(40, 24, 6);
+  const int n = size.prod();
+  SignedEdt edt(size);
+  auto at = [&](int x, int y, int z) { return x + size.x() * (y + size.y() * z); };
+  for (unsigned seed : {4u, 5u, 6u}) {
+    std::mt19937 rng(seed);
+    std::bernoulli_distribution occ(0.004);
+    std::vector<std::uint8_t> grid(n);
+    for (auto& g : grid) g = occ(rng);
+    if (seed != 5u) {
+      for (int z = 1; z < 6; ++z)
+        for (int y = 3; y < 12; ++y)
+          for (int x = 20 + int(seed); x < 33; ++x) grid[at(x, y, z)] = 255;  // any non-zero
+    }
+    std::vector<float> out(n);
+    // WHEN transformed
+    edt.compute(grid.data(), 0.1, 100.0f, nullptr, out.data());
+    // THEN every squared distance equals the brute-force minimum (no state leaks between calls)
+    std::vector<int> occupied, free;
+    for (int i = 0; i < n; ++i) (grid[i] ? occupied : free).push_back(i);
+    auto best = [&](int i, const std::vector<int>& set) {
+      const int x = i % size.x(), y = (i / size.x()) % size.y(), z = i / (size.x() * size.y());
+      float b = SignedEdt::kInfinity;
+      for (int j : set) {
+        const int a = j % size.x() - x, c = (j / size.x()) % size.y() - y,
+                  e = j / (size.x() * size.y()) - z;
+        b = std::min(b, float(a * a + c * c + e * e));
+      }
+      return b;
+    };
+    for (int i = 0; i < n; ++i) {
+      ASSERT_EQ(edt.squaredDistanceToOccupied()[i], best(i, occupied)) << seed << " " << i;
+      ASSERT_EQ(edt.squaredDistanceToFree()[i], grid[i] ? best(i, free) : 0.0f) << seed << " " << i;
+    }
+  }
+}
+
 TEST(SignedEdt, GivenEmptyOrFullGridWhenTransformedThenValuesClampToMaxDistance) {
   const Eigen::Vector3i size(5, 4, 3);
   SignedEdt edt(size);

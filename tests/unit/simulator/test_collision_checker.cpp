@@ -1,6 +1,6 @@
 #include "trustfly/simulator/collision_checker.hpp"
 #include "trustfly/simulator/forest_generator.hpp"
-#include "trustfly/simulator/prng.hpp"
+#include "trustfly/common/prng.hpp"
 
 #include <gtest/gtest.h>
 
@@ -23,7 +23,7 @@ TEST(SimCollisionChecker, FclAgreesWithAnalyticDistanceOnThousandsOfRandomPoses)
   const ForestWorld w = generateForest(ForestDensity::kDense, 11);
   const double body = 0.18;
   CollisionChecker checker(w, body);
-  Xoshiro256 rng(99);
+  Prng rng(99);
   int contacts = 0, free = 0;
   for (int k = 0; k < 5000; ++k) {
     // WHEN the body is placed near a random tree (so both outcomes are frequent), sometimes

@@ -1,5 +1,5 @@
 #include "trustfly/simulator/forest_generator.hpp"
-#include "trustfly/simulator/prng.hpp"
+#include "trustfly/common/prng.hpp"
 
 #include <gtest/gtest.h>
 

@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "trustfly/common/config.hpp"
-#include "trustfly/operator/prng.hpp"
+#include "trustfly/common/prng.hpp"
 
 namespace trustfly::op {
 

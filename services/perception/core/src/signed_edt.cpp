@@ -13,13 +13,32 @@ void SignedEdt::resize(const Eigen::Vector3i& size) {
   out_sq_.assign(n_, kInfinity);
   in_sq_.assign(n_, kInfinity);
   const int longest = size_.maxCoeff();
-  line_in_.assign(longest, 0.0f);
-  line_out_.assign(longest, 0.0f);
+  row_occupied_.assign(static_cast<std::size_t>(size_.y()) * size_.z(), 0u);
+  column_occupied_.assign(static_cast<std::size_t>(size_.x()) * size_.z(), 0u);
   block_.assign(static_cast<std::size_t>(kBlock) * longest, 0.0f);
   hull_v_.assign(longest, 0);
-  hull_h_.assign(longest, 0.0f);
-  hull_z_.assign(longest + 1, 0.0f);
+  hull_h_.assign(longest, 0);
+  hull_g_.assign(longest, 0);
 }
+
+namespace {
+
+// True when the line is all kInfinity or all zero (each is its own transform). Exits at the first
+// entry that decides it: lines that need the envelope are found after one or two entries.
+bool isConstantLine(const float* line, int n) {
+  const float first = line[0];
+  if (first != 0.0f && first < SignedEdt::kInfinity) {
+    return false;
+  }
+  for (int q = 1; q < n; ++q) {
+    if (line[q] != first) {
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
 
 void SignedEdt::passZBinary(const std::uint8_t* occupied) {
   // First axis (z): the exact 1-D binary distance by a forward and a backward sweep over whole
@@ -66,81 +85,67 @@ void SignedEdt::passZBinary(const std::uint8_t* occupied) {
 }
 
 void SignedEdt::passContiguous(std::vector<float>* grid, bool inside) {
-  // x lines are contiguous: transform each in place through one line buffer.
+  // x lines are contiguous: transform each in place.
   const int sx = size_.x();
   const std::size_t lines = static_cast<std::size_t>(size_.y()) * size_.z();
-  float* fout = line_out_.data();
   for (std::size_t l = 0; l < lines; ++l) {
-    float* line = grid->data() + l * sx;
-    bool all_inf = true;
-    bool all_zero = true;
-    for (int q = 0; q < sx; ++q) {
-      all_inf = all_inf && line[q] >= kInfinity;
-      all_zero = all_zero && line[q] == 0.0f;
+    if (inside && row_occupied_[l] == 0) {
+      continue;  // no occupied voxel: the inside line is all zero, its own transform
     }
-    if (all_inf || all_zero) {
+    float* line = grid->data() + l * sx;
+    if (isConstantLine(line, sx)) {
       continue;  // constant-infinite and all-zero lines are their own transform
     }
     if (inside) {
-      envelopeRuns(line, sx, fout);
+      envelopeRuns(line, sx, line);
     } else {
-      envelope1d(line, sx, fout);
+      envelope1d(line, sx, line);
     }
-    std::copy(fout, fout + sx, line);
   }
 }
 
 void SignedEdt::envelope1d(const float* f, int n, float* d) {
   // Felzenszwalb-Huttenlocher lower envelope of the parabolas (q - p)^2 + f[p]; sites with an
-  // infinite f are not parabolas and are skipped (no inf - inf arithmetic). The hull keeps each
-  // parabola's apex p and offset h = f[p] + p^2; the pop test is division-free (2 (q - p) > 0),
-  // so there is one division per pushed parabola.
-  int* v = hull_v_.data();
-  float* h = hull_h_.data();
-  float* z = hull_z_.data();
+  // infinite f are not parabolas and are skipped. Every finite f is an integer (a sum of squared
+  // voxel offsets), so the envelope runs in exact integer arithmetic and division-free: the top
+  // parabola k is popped when the new one q meets parabola k - 1 no later than k does
+  // (s(k-1, q) <= s(k-1, k), cross-multiplied), and the evaluation advances to the next hull
+  // parabola while it is no higher at q. No breakpoint array, no division on the dependency chain
+  // of the pops. The hull holds apex v, offset h = f[v] + v^2 and f[v]; f is read completely before
+  // d is written, so d may alias f (the passes transform in place).
+  std::int64_t* v = hull_v_.data();
+  std::int64_t* h = hull_h_.data();
+  std::int64_t* g = hull_g_.data();
   int k = -1;
   for (int q = 0; q < n; ++q) {
     const float fq = f[q];
     if (fq >= kInfinity) {
       continue;
     }
-    const float qf = static_cast<float>(q);
-    const float hq = fq + qf * qf;
-    if (k < 0) {
-      k = 0;
-      v[0] = q;
-      h[0] = hq;
-      z[0] = -kInfinity;
-      continue;
-    }
-    // Pop while the new parabola hides the top one from its left boundary z[k] on.
-    while (k > 0 && hq - h[k] <= z[k] * 2.0f * (qf - static_cast<float>(v[k]))) {
+    const std::int64_t qi = q;
+    const std::int64_t gq = static_cast<std::int64_t>(fq);
+    const std::int64_t hq = gq + qi * qi;
+    while (k > 0 && (hq - h[k - 1]) * (v[k] - v[k - 1]) <= (h[k] - h[k - 1]) * (qi - v[k - 1])) {
       --k;
     }
-    const float s = (hq - h[k]) / (2.0f * (qf - static_cast<float>(v[k])));
-    if (k == 0 && s <= z[0]) {
-      v[0] = q;  // unreachable with z[0] = -inf; kept for clarity of the invariant
-      h[0] = hq;
-      continue;
-    }
     ++k;
-    v[k] = q;
+    v[k] = qi;
     h[k] = hq;
-    z[k] = s;
+    g[k] = gq;
   }
   if (k < 0) {
     std::fill(d, d + n, kInfinity);
     return;
   }
-  z[k + 1] = kInfinity;
   int j = 0;
   for (int q = 0; q < n; ++q) {
-    const float qf = static_cast<float>(q);
-    while (z[j + 1] < qf) {
+    const std::int64_t qi = q;
+    // Parabola j + 1 is no higher at q: h[j+1] - h[j] <= 2 q (v[j+1] - v[j]).
+    while (j < k && h[j + 1] - h[j] <= 2 * qi * (v[j + 1] - v[j])) {
       ++j;
     }
-    const float dq = qf - static_cast<float>(v[j]);
-    d[q] = dq * dq + (h[j] - static_cast<float>(v[j]) * static_cast<float>(v[j]));
+    const std::int64_t dq = qi - v[j];
+    d[q] = static_cast<float>(dq * dq + g[j]);
   }
 }
 
@@ -173,10 +178,31 @@ void SignedEdt::passStrided(std::vector<float>* grid, int length, std::size_t st
   // line, and transformed from an L1-resident buffer.
   float* g = grid->data();
   float* block = block_.data();
-  float* fout = line_out_.data();
   for (int o = 0; o < outer_count; ++o) {
     for (int i0 = 0; i0 < inner_count; i0 += kBlock) {
       const int width = std::min(kBlock, inner_count - i0);
+      if (inside) {
+        // Inside values are non-zero only at occupied voxels, so only the lines holding one are
+        // transformed (known from the occupancy, without gathering the block): each is gathered,
+        // transformed over its occupied runs and scattered on its own.
+        const std::uint8_t* cols =
+            column_occupied_.data() + static_cast<std::size_t>(o) * inner_count + i0;
+        for (int b = 0; b < width; ++b) {
+          if (cols[b] == 0) {
+            continue;
+          }
+          float* column =
+              g + static_cast<std::size_t>(o) * outer_stride + static_cast<std::size_t>(i0 + b);
+          for (int q = 0; q < length; ++q) {
+            block[q] = column[static_cast<std::size_t>(q) * stride];
+          }
+          envelopeRuns(block, length, block);
+          for (int q = 0; q < length; ++q) {
+            column[static_cast<std::size_t>(q) * stride] = block[q];
+          }
+        }
+        continue;
+      }
       float* base = g + static_cast<std::size_t>(o) * outer_stride + static_cast<std::size_t>(i0);
       for (int q = 0; q < length; ++q) {
         const float* row = base + static_cast<std::size_t>(q) * stride;
@@ -187,21 +213,10 @@ void SignedEdt::passStrided(std::vector<float>* grid, int length, std::size_t st
       bool changed = false;
       for (int b = 0; b < width; ++b) {
         float* line = block + b * length;
-        bool all_inf = true;
-        bool all_zero = true;
-        for (int q = 0; q < length; ++q) {
-          all_inf = all_inf && line[q] >= kInfinity;
-          all_zero = all_zero && line[q] == 0.0f;
-        }
-        if (all_inf || all_zero) {
+        if (isConstantLine(line, length)) {
           continue;  // constant-infinite and all-zero lines are their own transform
         }
-        if (inside) {
-          envelopeRuns(line, length, fout);
-        } else {
-          envelope1d(line, length, fout);
-        }
-        std::copy(fout, fout + length, line);
+        envelope1d(line, length, line);
         changed = true;
       }
       if (!changed) {
@@ -225,6 +240,22 @@ void SignedEdt::compute(const std::uint8_t* occupied, double resolution_m, float
   const std::size_t sxy = static_cast<std::size_t>(sx) * sy;
   // Pass order z (binary, slice-vectorised), x (contiguous lines), y (strided lines): the one
   // strided pass has the short 512-byte stride.
+  // Which x rows (y, z) and which (x, z) lines along y hold an occupied voxel: the inside
+  // transform skips the rest (vectorised OR over the occupancy bytes, 1/4 of a float sweep).
+  for (int z = 0; z < sz; ++z) {
+    std::uint8_t* cols = column_occupied_.data() + static_cast<std::size_t>(z) * sx;
+    std::fill(cols, cols + sx, std::uint8_t{0});
+    for (int y = 0; y < sy; ++y) {
+      const std::uint8_t* row =
+          occupied + static_cast<std::size_t>(z) * sxy + static_cast<std::size_t>(y) * sx;
+      std::uint8_t any = 0;
+      for (int x = 0; x < sx; ++x) {
+        cols[x] |= row[x];
+        any |= row[x];
+      }
+      row_occupied_[static_cast<std::size_t>(y) + static_cast<std::size_t>(sy) * z] = any;
+    }
+  }
   passZBinary(occupied);
   passContiguous(&out_sq_, false);
   passContiguous(&in_sq_, true);

@@ -17,7 +17,7 @@
 #pragma once
 
 #include "trustfly/common/forest.hpp"
-#include "trustfly/simulator/prng.hpp"
+#include "trustfly/common/prng.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -100,7 +100,7 @@ class DepthSensor {
   std::vector<int> column_trees_;
   std::vector<int> column_fill_;
   std::vector<std::pair<int, int>> tree_columns_;  // per candidate: [first, last] column
-  Xoshiro256 noise_;
+  Prng noise_;
 };
 
 }  // namespace trustfly::simulator

@@ -30,7 +30,7 @@
 #include "trustfly/common/forest.hpp"
 #include "trustfly/operator/input_counter.hpp"
 #include "trustfly/operator/pilot_profile.hpp"
-#include "trustfly/operator/prng.hpp"
+#include "trustfly/common/prng.hpp"
 #include "trustfly/operator/stick_command.hpp"
 #include "trustfly/trust/trust_model.hpp"
 

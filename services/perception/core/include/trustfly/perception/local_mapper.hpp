@@ -5,7 +5,7 @@
 //      straight into a caller-given buffer in the LocalEsdf wire layout (x fastest, origin = centre
 //      of voxel (0,0,0)), and
 //  (c) the persistent global OctoMap, fed incrementally with bounded work per cloud.
-// No DDS here; the node owns the timing (publish every 50 ms of sim time).
+// No DDS here; the node calls recenter + integrate + computeEsdf once per cloud.
 //
 // Voxel lattice: voxel g (integer, per axis) spans [g * res, (g + 1) * res) in the world frame,
 // centre (g + 0.5) * res; the same lattice as OctoMap at this resolution.
@@ -53,6 +53,7 @@ struct MapperStats {
   std::uint64_t points_integrated{0};
   std::uint64_t rays_cast{0};
   std::uint64_t rays_deduplicated{0};  // ended in a voxel another ray of the cloud started from
+  std::uint64_t rays_bundled{0};       // stopped at a checkpoint voxel another ray continued from
   std::uint64_t voxel_visits{0};
   std::uint64_t window_shifts{0};
   std::uint64_t esdf_computations{0};
@@ -84,7 +85,9 @@ class LocalMapper {
     // leaves ~half the ray samples unknown, so the default is 0 = exact ray casting.
     int ray_early_stop_voxels{0};
     // Cast one ray per voxel of (window-clipped) ray ends: rays ending in the same voxel cross
-    // nearly the same voxels. false = cast every ray.
+    // nearly the same voxels; likewise near the sensor, where rays crossing the same voxel on a
+    // checkpoint shell (64, 32, 16, 8 voxels out) continue as one (ray bundling). false = cast
+    // every ray exactly.
     bool dedupe_rays{true};
     // Log-odds occupancy (OctoMap p_hit 0.7 / p_miss 0.4; clamped so obstacles appear in one
     // cloud).
@@ -180,7 +183,8 @@ class LocalMapper {
   std::vector<std::uint8_t> committed_;  // state last written to the global map
   std::vector<float> scratch_f_;
   std::vector<std::uint8_t> scratch_u8_;
-  std::vector<std::uint8_t> occupied_;
+  std::vector<std::uint8_t> occupied_;  // occupancy for the ESDF (unknown_as applied), live
+  std::vector<std::uint8_t> scratch_occ_;
   std::vector<float> layer_bound_m_;
   std::vector<Eigen::Vector3f> ray_end_g_;  // per point: ray start in grid units
   std::vector<std::uint8_t> ray_flags_;     // per point: 1 cast (hit), 2 cast (no hit), 0 skip

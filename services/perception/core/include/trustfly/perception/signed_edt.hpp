@@ -53,7 +53,7 @@ class SignedEdt {
   void passStrided(std::vector<float>* grid, int length, std::size_t stride, int outer_count,
                    std::size_t outer_stride, int inner_count, bool inside);
   static constexpr int kBlock = 16;  // neighbouring lines gathered together (one cache line)
-  // 1-D lower envelope of parabolas; f and d may not alias.
+  // 1-D lower envelope of parabolas (exact integer arithmetic); d may alias f.
   void envelope1d(const float* f, int n, float* d);
   // envelope1d restricted to the runs of non-zero entries (inside transform).
   void envelopeRuns(const float* f, int n, float* d);
@@ -62,12 +62,12 @@ class SignedEdt {
   std::size_t n_{1};
   std::vector<float> out_sq_;
   std::vector<float> in_sq_;
-  std::vector<float> line_in_;
-  std::vector<float> line_out_;
+  std::vector<std::uint8_t> row_occupied_;     // per x row (y, z): any occupied voxel
+  std::vector<std::uint8_t> column_occupied_;  // per (x, z): any occupied voxel along y
   std::vector<float> block_;
-  std::vector<int> hull_v_;
-  std::vector<float> hull_h_;
-  std::vector<float> hull_z_;
+  std::vector<std::int64_t> hull_v_;  // apex
+  std::vector<std::int64_t> hull_h_;  // f[apex] + apex^2
+  std::vector<std::int64_t> hull_g_;  // f[apex]
 };
 
 }  // namespace trustfly::perception

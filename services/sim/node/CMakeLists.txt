@@ -1,0 +1,9 @@
+# trustfly-sim executable: the node (tick loop over DDS) and a short main.cpp.
+add_executable(trustfly-sim
+  main.cpp
+  sim_node.cpp
+)
+target_include_directories(trustfly-sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(trustfly-sim PRIVATE trustfly::dds trustfly::mission_core trustfly::simulator
+                                           trustfly::options)
+target_compile_definitions(trustfly-sim PRIVATE TRUSTFLY_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")

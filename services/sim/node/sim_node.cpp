@@ -1,0 +1,530 @@
+#include "sim_node.hpp"
+
+#include "trustfly/dds/convert.hpp"
+#include "trustfly/simulator/forest_generator.hpp"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+#include <thread>
+
+namespace trustfly::sim {
+
+namespace {
+
+using trustfly_msgs::msg::PlannerStatus_Constants::RESULT_FALLBACK_BRAKE;
+using trustfly_msgs::msg::PlannerStatus_Constants::RESULT_FALLBACK_PRIMITIVE;
+using trustfly_msgs::msg::PlannerStatus_Constants::RESULT_NO_STATE;
+using trustfly_msgs::msg::PlannerStatus_Constants::RESULT_OK;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInboxPollS = 0.05;  // wall s: how often a wait looks at the stop flag
+
+// A status says a trajectory was published for its cycle (docs/loop.md step 5).
+bool announcesTrajectory(std::uint8_t result) {
+  return result == RESULT_OK || result == RESULT_FALLBACK_PRIMITIVE ||
+         result == RESULT_FALLBACK_BRAKE;
+}
+
+// Empty when the status can be recorded; else why not.
+std::string statusProblem(const trustfly_msgs::msg::PlannerStatus& s) {
+  if (s.result() > RESULT_NO_STATE) return "planner status has an unknown result code";
+  const double values[] = {s.trust_used(), s.total_ms(), s.lambda_t(), s.lambda_o(),
+                           s.command_forward_velocity_mps(), s.command_yaw_rate_radps(),
+                           s.command_vertical_velocity_mps()};
+  for (double v : values) {
+    if (!std::isfinite(v)) return "planner status has a non-finite field";
+  }
+  if (s.total_ms() < 0.0) return "planner status has a negative cycle time";
+  return {};
+}
+
+bool makeDirs(const std::string& path) {
+  std::string partial;
+  for (size_t i = 0; i <= path.size(); ++i) {
+    if (i == path.size() || path[i] == '/') {
+      if (!partial.empty()) mkdir(partial.c_str(), 0755);
+    }
+    if (i < path.size()) partial += path[i];
+  }
+  struct stat st {};
+  return stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+void setPoint(geometry_msgs::msg::Point* p, const Eigen::Vector3d& v) {
+  p->x(v.x());
+  p->y(v.y());
+  p->z(v.z());
+}
+void setVector(geometry_msgs::msg::Vector3* p, const Eigen::Vector3d& v) {
+  p->x(v.x());
+  p->y(v.y());
+  p->z(v.z());
+}
+void setQuaternion(geometry_msgs::msg::Quaternion* q, const Eigen::Quaterniond& r) {
+  q->x(r.x());
+  q->y(r.y());
+  q->z(r.z());
+  q->w(r.w());
+}
+
+}  // namespace
+
+std::string SimCounters::line() const {
+  std::ostringstream s;
+  s << "trustfly-sim: state_ticks=" << state_ticks << " cycle_ticks=" << cycle_ticks
+    << " clouds=" << clouds_published << " cloud_loan_failures=" << cloud_loan_failures
+    << " cloud_points_truncated=" << cloud_points_truncated
+    << " statuses=" << statuses_received << " statuses_malformed=" << statuses_malformed
+    << " statuses_late=" << statuses_late << " status_wait_timeouts=" << status_wait_timeouts
+    << " trajectories=" << trajectories_received << " trajectories_applied=" << trajectories_applied
+    << " trajectories_rejected=" << trajectories_rejected
+    << " trajectories_unused=" << trajectories_unused
+    << " trajectory_wait_timeouts=" << trajectory_wait_timeouts
+    << " collision_events=" << collision_events;
+  return s.str();
+}
+
+SimNode::SimNode(const mission::MissionConfigs& configs, const SimNodeOptions& options)
+    : configs_(configs),
+      options_(options),
+      world_(simulator::generateForest(simulator::parseDensity(options.id.forest), options.id.seed)),
+      sim_(configs.simulator, world_),
+      recorder_(world_.length_m) {
+  if (!(options_.speed_factor > 0.0) || !std::isfinite(options_.speed_factor)) {
+    throw std::invalid_argument("speed factor must be a finite number > 0");
+  }
+  sim_.setTrackMinClearance(true);
+  steps_per_state_ =
+      std::max(1, static_cast<int>(std::lround(configs_.loop.state_period_s / sim_.stepSize())));
+  timeout_s_ = options_.timeout_s > 0.0 ? options_.timeout_s : configs_.loop.timeout_s;
+
+  participant_ = std::make_unique<dds::Participant>(dds::ParticipantOptions::named("trustfly_sim"));
+  dds::Participant& p = *participant_;
+  world_writer_ = std::make_unique<decltype(world_writer_)::element_type>(p, dds::topics::kWorld);
+  markers_writer_ =
+      std::make_unique<decltype(markers_writer_)::element_type>(p, dds::topics::kForestMarkers);
+  cloud_writer_ = std::make_unique<decltype(cloud_writer_)::element_type>(p, dds::topics::kDepthCloud);
+  state_writer_ =
+      std::make_unique<decltype(state_writer_)::element_type>(p, dds::topics::kVehicleState);
+  clock_writer_ = std::make_unique<decltype(clock_writer_)::element_type>(p, dds::topics::kClock);
+  odom_writer_ = std::make_unique<decltype(odom_writer_)::element_type>(p, dds::topics::kOdom);
+  tf_writer_ = std::make_unique<decltype(tf_writer_)::element_type>(p, dds::topics::kTf);
+  collision_writer_ =
+      std::make_unique<decltype(collision_writer_)::element_type>(p, dds::topics::kCollision);
+  // The listeners only copy the sample into the inbox (validation runs on the node's thread).
+  status_reader_ = std::make_unique<decltype(status_reader_)::element_type>(
+      p, dds::topics::kPlannerStatus, [this](const StatusMsg& m) {
+        {
+          std::lock_guard<std::mutex> lock(inbox_.mutex);
+          inbox_.statuses.push_back(m);
+        }
+        inbox_.cv.notify_all();
+      });
+  trajectory_reader_ = std::make_unique<decltype(trajectory_reader_)::element_type>(
+      p, dds::topics::kTrajectory, [this](const TrajectoryMsg& m) {
+        {
+          std::lock_guard<std::mutex> lock(inbox_.mutex);
+          inbox_.trajectories.push_back(m);
+        }
+        inbox_.cv.notify_all();
+      });
+
+  odom_msg_.header().frame_id("map");
+  odom_msg_.child_frame_id("base_link");
+  tf_msg_.transforms().resize(1);
+  tf_msg_.transforms()[0].header().frame_id("map");
+  tf_msg_.transforms()[0].child_frame_id("base_link");
+  publishWorld();
+}
+
+SimNode::~SimNode() {
+  // Readers first: their listeners capture `this`.
+  status_reader_.reset();
+  trajectory_reader_.reset();
+}
+
+void SimNode::publishWorld() {
+  trustfly_msgs::msg::ForestWorld w;
+  w.seed(world_.seed);
+  w.density(options_.id.forest);
+  w.length_m(world_.length_m);
+  w.width_m(world_.width_m);
+  w.height_m(world_.height_m);
+  w.min_altitude_m(world_.min_altitude_m);
+  w.max_altitude_m(world_.max_altitude_m);
+  visualization_msgs::msg::MarkerArray markers;
+  for (size_t i = 0; i < world_.trees.size(); ++i) {
+    const Tree& t = world_.trees[i];
+    trustfly_msgs::msg::Tree tm;
+    tm.x_m(t.x_m);
+    tm.y_m(t.y_m);
+    tm.radius_m(t.radius_m);
+    tm.height_m(t.height_m);
+    w.trees().push_back(tm);
+
+    visualization_msgs::msg::Marker m;
+    m.header().frame_id("map");
+    m.ns("forest");
+    m.id(static_cast<int32_t>(i));
+    m.type(visualization_msgs::msg::Marker_Constants::CYLINDER);
+    m.action(visualization_msgs::msg::Marker_Constants::ADD);
+    setPoint(&m.pose().position(), {t.x_m, t.y_m, 0.5 * t.height_m});  // cylinder centre
+    m.pose().orientation().w(1.0);
+    setVector(&m.scale(), {2.0 * t.radius_m, 2.0 * t.radius_m, t.height_m});
+    m.color().r(0.45f);
+    m.color().g(0.32f);
+    m.color().b(0.18f);
+    m.color().a(1.0f);
+    markers.markers().push_back(m);
+  }
+  world_writer_->write(w);
+  markers_writer_->write(markers);
+}
+
+bool SimNode::waitForSubscribers(const std::atomic<bool>& stop) {
+  const size_t k = static_cast<size_t>(std::max(0, options_.wait_subscribers));
+  if (k == 0) return true;
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration<double>(options_.wait_subscribers_timeout_s);
+  while (!stop.load()) {
+    // Perception's cloud reader too: a cloud published before it matched would be lost to it
+    // (volatile), and in lockstep the whole loop would then wait out a timeout.
+    if (state_writer_->matched() >= k && cloud_writer_->matched() >= 1 &&
+        trajectory_reader_->matched() >= 1 && status_reader_->matched() >= 1) {
+      return true;
+    }
+    if (std::chrono::steady_clock::now() >= deadline) {
+      char wall[32];
+      std::snprintf(wall, sizeof(wall), "%.0f", options_.wait_subscribers_timeout_s);
+      failure_ = std::string("after ") + wall + " s: " +
+                 std::to_string(state_writer_->matched()) + " of " + std::to_string(k) +
+                 " VehicleState subscribers, " + std::to_string(cloud_writer_->matched()) +
+                 " PointCloud subscribers, " + std::to_string(trajectory_reader_->matched()) +
+                 " Trajectory and " + std::to_string(status_reader_->matched()) +
+                 " PlannerStatus publishers matched (need 1 each)";
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;  // stopped: run() sees the flag
+}
+
+void SimNode::publishCloud(std::uint64_t n) {
+  sim_.captureDepth(&frame_);
+  trustfly_msgs::msg::PointCloud* m = cloud_writer_->loan();
+  if (m == nullptr) {
+    ++counters_.cloud_loan_failures;
+    return;
+  }
+  // Loaned memory is not zeroed: every field the readers use is written.
+  const size_t capacity = trustfly_msgs::msg::PointCloud_Constants::CAPACITY;
+  const size_t count = std::min(frame_.points_W.size(), capacity);
+  counters_.cloud_points_truncated += frame_.points_W.size() - count;
+  float* out = m->points_m().data();
+  for (size_t i = 0; i < count; ++i) {
+    out[3 * i + 0] = frame_.points_W[i].x();
+    out[3 * i + 1] = frame_.points_W[i].y();
+    out[3 * i + 2] = frame_.points_W[i].z();
+  }
+  m->sensor_position_m({frame_.position_W.x(), frame_.position_W.y(), frame_.position_W.z()});
+  m->sensor_orientation_xyzw({frame_.orientation_WC.x(), frame_.orientation_WC.y(),
+                              frame_.orientation_WC.z(), frame_.orientation_WC.w()});
+  m->stamp(dds::timeToMsg(frame_.time_s));
+  m->sequence_number(n);
+  m->point_count(static_cast<uint32_t>(count));
+  m->reserved(0);
+  if (cloud_writer_->publish(m)) {
+    ++counters_.clouds_published;
+  } else {
+    ++counters_.cloud_loan_failures;
+  }
+}
+
+void SimNode::publishState(const VehicleStateSample& state) {
+  const builtin_interfaces::msg::Time stamp = dds::timeToMsg(state.time_s);
+  dds::toMsg(state, &state_msg_);
+  state_writer_->write(state_msg_);
+
+  rosgraph_msgs::msg::Clock clock;
+  clock.clock(stamp);
+  clock_writer_->write(clock);
+
+  // ROS conventions: pose in map, twist in the child frame (base_link).
+  odom_msg_.header().stamp(stamp);
+  setPoint(&odom_msg_.pose().pose().position(), state.position_W);
+  setQuaternion(&odom_msg_.pose().pose().orientation(), state.attitude_WB);
+  setVector(&odom_msg_.twist().twist().linear(), state.attitude_WB.conjugate() * state.velocity_W);
+  setVector(&odom_msg_.twist().twist().angular(), state.body_rates_B);
+  odom_writer_->write(odom_msg_);
+
+  geometry_msgs::msg::TransformStamped& tf = tf_msg_.transforms()[0];
+  tf.header().stamp(stamp);
+  setVector(&tf.transform().translation(), state.position_W);
+  setQuaternion(&tf.transform().rotation(), state.attitude_WB);
+  tf_writer_->write(tf_msg_);
+}
+
+void SimNode::publishCollisions() {
+  for (const simulator::CollisionEvent& e : sim_.takeCollisionEvents()) {
+    ++counters_.collision_events;
+    trustfly_msgs::msg::CollisionEvent m;
+    m.stamp(dds::timeToMsg(e.time_s));
+    m.sequence_number(counters_.collision_events);
+    setPoint(&m.position(), e.position_W);
+    m.tree_index(e.tree_index);
+    collision_writer_->write(m);
+  }
+}
+
+void SimNode::drainInbox() {
+  std::deque<StatusMsg> statuses;
+  std::deque<TrajectoryMsg> trajectories;
+  {
+    std::lock_guard<std::mutex> lock(inbox_.mutex);
+    statuses.swap(inbox_.statuses);
+    trajectories.swap(inbox_.trajectories);
+  }
+  for (StatusMsg& s : statuses) {
+    ++counters_.statuses_received;
+    const std::string why = statusProblem(s);
+    if (!why.empty()) {
+      ++counters_.statuses_malformed;
+      if (logged_reasons_.insert(why).second) {
+        std::fprintf(stderr, "trustfly-sim: dropped a planner status (planned_from_sequence %llu): %s\n",
+                     static_cast<unsigned long long>(s.planned_from_sequence()), why.c_str());
+      }
+      continue;
+    }
+    const std::uint64_t key = s.planned_from_sequence();
+    if (options_.lockstep && key < given_up_before_) {
+      ++counters_.statuses_late;
+      continue;
+    }
+    if (!newest_status_ || key >= newest_status_->planned_from_sequence()) newest_status_ = s;
+    statuses_[key] = std::move(s);
+  }
+  for (TrajectoryMsg& t : trajectories) {
+    ++counters_.trajectories_received;
+    const std::uint64_t key = t.planned_from_sequence();
+    if ((options_.lockstep && key < given_up_before_) ||
+        (last_applied_plan_ && key <= *last_applied_plan_)) {
+      ++counters_.trajectories_unused;
+      continue;
+    }
+    if (trajectories_.count(key) != 0) ++counters_.trajectories_unused;  // replaced
+    trajectories_[key] = std::move(t);
+  }
+}
+
+const SimNode::StatusMsg* SimNode::waitForStatus(std::uint64_t n, const std::atomic<bool>& stop) {
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration<double>(options_.lockstep_wait_timeout_s);
+  for (;;) {
+    drainInbox();
+    const auto it = statuses_.find(n);
+    if (it != statuses_.end()) return &it->second;
+    if (stop.load() || std::chrono::steady_clock::now() >= deadline) return nullptr;
+    std::unique_lock<std::mutex> lock(inbox_.mutex);
+    inbox_.cv.wait_for(lock, std::chrono::duration<double>(kInboxPollS),
+                       [&] { return !inbox_.statuses.empty(); });
+  }
+}
+
+const SimNode::TrajectoryMsg* SimNode::waitForTrajectory(std::uint64_t n,
+                                                         const std::atomic<bool>& stop) {
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration<double>(options_.lockstep_wait_timeout_s);
+  for (;;) {
+    drainInbox();
+    const auto it = trajectories_.find(n);
+    if (it != trajectories_.end()) return &it->second;
+    if (stop.load() || std::chrono::steady_clock::now() >= deadline) return nullptr;
+    std::unique_lock<std::mutex> lock(inbox_.mutex);
+    inbox_.cv.wait_for(lock, std::chrono::duration<double>(kInboxPollS),
+                       [&] { return !inbox_.trajectories.empty(); });
+  }
+}
+
+void SimNode::rejectTrajectory(std::uint64_t planned_from, const std::string& why) {
+  ++counters_.trajectories_rejected;
+  if (logged_reasons_.insert(why).second) {
+    std::fprintf(stderr, "trustfly-sim: rejected a trajectory (planned_from_sequence %llu): %s\n",
+                 static_cast<unsigned long long>(planned_from), why.c_str());
+  }
+}
+
+void SimNode::applyTrajectory(const TrajectoryMsg& msg) {
+  Trajectory trajectory;
+  std::string why;
+  if (!dds::fromMsg(msg, &trajectory, &why)) {
+    rejectTrajectory(msg.planned_from_sequence(), why);
+    return;
+  }
+  if (!sim_.setTrajectory(trajectory, &why)) {
+    rejectTrajectory(msg.planned_from_sequence(), "follower: " + why);
+    return;
+  }
+  ++counters_.trajectories_applied;
+  last_applied_plan_ = msg.planned_from_sequence();
+}
+
+void SimNode::applyArrivedTrajectories() {
+  drainInbox();
+  // Oldest plan first, so the newest one ends up with the follower.
+  for (auto& [key, msg] : trajectories_) {
+    (void)key;
+    applyTrajectory(msg);
+  }
+  trajectories_.clear();
+}
+
+void SimNode::forgetBefore(std::uint64_t n) {
+  given_up_before_ = std::max(given_up_before_, n);
+  statuses_.erase(statuses_.begin(), statuses_.lower_bound(n));
+  for (auto it = trajectories_.begin(); it != trajectories_.end() && it->first < n;) {
+    ++counters_.trajectories_unused;
+    it = trajectories_.erase(it);
+  }
+}
+
+void SimNode::recordCycle(const VehicleStateSample& state, const StatusMsg* status) {
+  // The batch loop's calls (mission.cpp), with trust / inputs / planner values from the status
+  // the planner published; pilot trust is not known to the simulator.
+  if (status != nullptr) {
+    recorder_.onTrust(status->trust_used());
+    recorder_.onInputs(status->input_count());
+  }
+  mission::TimelineRow row;
+  row.t_s = state.time_s;
+  row.position_W = state.position_W;
+  row.velocity_W = state.velocity_W;
+  row.yaw_rad = state.yaw_rad;
+  if (status != nullptr) {
+    row.command = {status->command_forward_velocity_mps(), status->command_yaw_rate_radps(),
+                   status->command_vertical_velocity_mps()};
+    row.input_count = status->input_count();
+    row.trust = status->trust_used();
+    row.lambda_t = status->lambda_t();
+    row.lambda_o = status->lambda_o();
+    row.planner_ms = status->total_ms();
+  } else {
+    row.command = Eigen::Vector3d::Constant(kNaN);
+    row.trust = kNaN;
+    row.lambda_t = kNaN;
+    row.lambda_o = kNaN;
+    row.planner_ms = kNaN;
+  }
+  row.pilot_trust = kNaN;
+  row.clearance_m = sim_.clearance();
+  row.collisions = sim_.collisionCount();
+  row.failsafe = state.failsafe_hover;
+  recorder_.addRow(row);
+}
+
+RunOutcome SimNode::run(const std::atomic<bool>& stop) {
+  if (!waitForSubscribers(stop)) return RunOutcome::kNoSubscribers;
+  if (stop.load()) return RunOutcome::kStopped;
+  const auto cycle_every = static_cast<std::uint64_t>(configs_.loop.cycle_every_states);
+  const auto wall_start = std::chrono::steady_clock::now();
+  const double wall_per_tick_s = configs_.loop.state_period_s / options_.speed_factor;
+
+  for (std::uint64_t n = 0;; ++n) {
+    if (stop.load()) return RunOutcome::kStopped;
+    if (!options_.lockstep) {
+      std::this_thread::sleep_until(
+          wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                           std::chrono::duration<double>(static_cast<double>(n) * wall_per_tick_s)));
+      applyArrivedTrajectories();
+    }
+    const VehicleStateSample state = mission::vehicleStateOf(sim_, n);
+    const bool done = recorder_.onState(state.time_s, state.position_W);
+    recorder_.onClearance(sim_.clearance());
+    recorder_.onCollisions(sim_.collisionCount());
+    if (!sim_.ok()) {
+      failure_ = "simulator failed at tick " + std::to_string(n) + ": " + sim_.error();
+      return RunOutcome::kSimulatorFailed;
+    }
+    if (done || state.time_s >= timeout_s_) return RunOutcome::kFinished;
+
+    ++counters_.state_ticks;
+    const bool cycle = n % cycle_every == 0;
+    if (cycle) {
+      ++counters_.cycle_ticks;
+      publishCloud(n);
+    }
+    publishState(state);
+    if (cycle) {
+      if (options_.lockstep) {
+        const StatusMsg* status = waitForStatus(n, stop);
+        if (stop.load()) return RunOutcome::kStopped;
+        if (status == nullptr) {
+          ++counters_.status_wait_timeouts;
+          std::fprintf(stderr, "trustfly-sim: no PlannerStatus(%llu) within %.1f s; going on\n",
+                       static_cast<unsigned long long>(n), options_.lockstep_wait_timeout_s);
+          recordCycle(state, newest_status_ ? &*newest_status_ : nullptr);
+        } else {
+          const StatusMsg current = *status;
+          recorder_.onPlannerCycle(current.total_ms(), static_cast<int>(current.result()));
+          if (announcesTrajectory(current.result())) {
+            const TrajectoryMsg* trajectory = waitForTrajectory(n, stop);
+            if (stop.load()) return RunOutcome::kStopped;
+            if (trajectory == nullptr) {
+              ++counters_.trajectory_wait_timeouts;
+              std::fprintf(stderr, "trustfly-sim: no Trajectory(%llu) within %.1f s; going on\n",
+                           static_cast<unsigned long long>(n), options_.lockstep_wait_timeout_s);
+            } else {
+              const TrajectoryMsg copy = *trajectory;
+              trajectories_.erase(n);
+              applyTrajectory(copy);
+            }
+          }
+          recordCycle(state, &current);
+        }
+        forgetBefore(n + 1);
+      } else {
+        // Realtime: every status received since the previous cycle tick is one planner cycle;
+        // the newest one labels this tick.
+        drainInbox();
+        for (const auto& [key, s] : statuses_) {
+          if (!last_recorded_status_ || key > *last_recorded_status_) {
+            recorder_.onPlannerCycle(s.total_ms(), static_cast<int>(s.result()));
+            last_recorded_status_ = key;
+          }
+        }
+        statuses_.clear();
+        recordCycle(state, newest_status_ ? &*newest_status_ : nullptr);
+      }
+    }
+    for (int s = 0; s < steps_per_state_; ++s) {
+      sim_.step();
+      recorder_.onPhysicsStep(sim_.stepSize(), sim_.lastReference().jerk_W);
+    }
+    publishCollisions();
+  }
+}
+
+mission::FlightMetrics SimNode::metrics() const {
+  mission::MetricsRecorder copy = recorder_;
+  copy.onCollisions(sim_.collisionCount());
+  return copy.finish(options_.id);
+}
+
+bool SimNode::writeReports() const {
+  if (options_.out_dir.empty()) return true;
+  if (!makeDirs(options_.out_dir)) {
+    std::fprintf(stderr, "trustfly-sim: cannot create %s\n", options_.out_dir.c_str());
+    return false;
+  }
+  mission::writeMetricsJson(options_.out_dir + "/metrics.json", metrics());
+  mission::writeTimelineCsv(options_.out_dir + "/timeline.csv", recorder_.rows());
+  mission::writeForestCsv(options_.out_dir + "/forest.csv", world_);
+  return true;
+}
+
+}  // namespace trustfly::sim

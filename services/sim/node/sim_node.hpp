@@ -1,0 +1,160 @@
+// trustfly-sim node: the simulator core (trustfly::simulator::Simulator) over DDS. It owns the
+// clock of the closed loop (docs/loop.md): it publishes VehicleState(n) and /clock at every state
+// tick, a PointCloud(n) (zero-copy loan) before the state of every cycle tick, and hands the
+// planner's Trajectory to the follower: in lockstep after waiting for PlannerStatus(n) (and the
+// Trajectory planned from n), in realtime / N x whatever arrived, never waiting. It records the
+// flight with the MetricsRecorder exactly as the batch loop (services/mission/core/src/mission.cpp)
+// does, with the per-cycle values taken from PlannerStatus(n).
+//
+// Threads: DDS listener threads only push received samples into an inbox (mutex + condition
+// variable); every piece of work (validation, physics, publication, recording) runs on the
+// thread that calls run().
+#pragma once
+
+#include "trustfly/dds/endpoint.hpp"
+#include "trustfly/mission/mission.hpp"
+#include "trustfly/simulator/simulator.hpp"
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+
+namespace trustfly::sim {
+
+struct SimNodeOptions {
+  mission::FlightIdentity id;          // forest, method (label), pilot (label), seed
+  bool lockstep{true};                 // false: pace on the wall clock at speed_factor x real time
+  double speed_factor{1.0};            // realtime / N x: sim seconds per wall second, > 0
+  double timeout_s{0.0};               // sim time limit; <= 0 takes mission.timeout_s
+  std::string out_dir;                 // metrics.json, timeline.csv, forest.csv; empty: none
+  int wait_subscribers{4};             // VehicleState readers to match before tick 0
+  double wait_subscribers_timeout_s{60.0};  // wall s
+  double lockstep_wait_timeout_s{10.0};     // wall s per wait (status, trajectory)
+};
+
+// What the node counted; printed as one line on exit.
+struct SimCounters {
+  std::uint64_t state_ticks{0};
+  std::uint64_t cycle_ticks{0};
+  std::uint64_t clouds_published{0};
+  std::uint64_t cloud_loan_failures{0};
+  std::uint64_t cloud_points_truncated{0};
+  std::uint64_t statuses_received{0};
+  std::uint64_t statuses_malformed{0};
+  std::uint64_t statuses_late{0};          // lockstep: arrived after their tick was given up
+  std::uint64_t status_wait_timeouts{0};
+  std::uint64_t trajectories_received{0};
+  std::uint64_t trajectories_applied{0};
+  std::uint64_t trajectories_rejected{0};  // malformed on the wire or refused by the follower
+  std::uint64_t trajectories_unused{0};    // superseded or not announced by their status
+  std::uint64_t trajectory_wait_timeouts{0};
+  std::uint64_t collision_events{0};
+  std::string line() const;
+};
+
+// Result of one flight.
+enum class RunOutcome {
+  kFinished,         // goal reached or sim-time timeout
+  kStopped,          // stop flag (SIGINT / SIGTERM) before the end
+  kNoSubscribers,    // --wait-subscribers not met in time
+  kSimulatorFailed,  // the physics state became non-finite
+};
+
+class SimNode {
+ public:
+  // Generates the forest, creates the participant, every writer and reader, and publishes the
+  // latched ForestWorld and forest markers. Throws dds::DdsError / std::invalid_argument.
+  SimNode(const mission::MissionConfigs& configs, const SimNodeOptions& options);
+  ~SimNode();
+  SimNode(const SimNode&) = delete;
+  SimNode& operator=(const SimNode&) = delete;
+
+  // Flies until the goal, the timeout, a non-finite physics state or `stop`; never throws.
+  RunOutcome run(const std::atomic<bool>& stop);
+
+  // Metrics of what has been flown so far (also after a stop).
+  mission::FlightMetrics metrics() const;
+  // Writes metrics.json, timeline.csv and forest.csv into options.out_dir (no-op when empty).
+  // False with a message on stderr if the directory cannot be created.
+  bool writeReports() const;
+
+  const SimCounters& counters() const { return counters_; }
+  const ForestWorld& world() const { return world_; }
+  const std::string& failure() const { return failure_; }
+
+ private:
+  using StatusMsg = trustfly_msgs::msg::PlannerStatus;
+  using TrajectoryMsg = trustfly_msgs::msg::Trajectory;
+
+  // The hand-over point between the DDS threads and the node's thread.
+  struct Inbox {
+    std::mutex mutex;
+    std::condition_variable cv;
+    std::deque<StatusMsg> statuses;
+    std::deque<TrajectoryMsg> trajectories;
+  };
+
+  void publishWorld();
+  bool waitForSubscribers(const std::atomic<bool>& stop);
+  void publishCloud(std::uint64_t n);
+  void publishState(const VehicleStateSample& state);
+  void publishCollisions();
+  // Moves everything the DDS threads delivered into the node's own queues (validating statuses).
+  void drainInbox();
+  // Lockstep: waits for PlannerStatus(n) / Trajectory(n); nullptr on timeout or stop.
+  const StatusMsg* waitForStatus(std::uint64_t n, const std::atomic<bool>& stop);
+  const TrajectoryMsg* waitForTrajectory(std::uint64_t n, const std::atomic<bool>& stop);
+  // Validates and hands one trajectory to the follower; counts and logs a rejection.
+  void applyTrajectory(const TrajectoryMsg& msg);
+  void rejectTrajectory(std::uint64_t planned_from, const std::string& why);
+  // Realtime: applies every trajectory received since the last tick, oldest plan first.
+  void applyArrivedTrajectories();
+  // Records one cycle tick as the batch loop does, from `status` (nullptr: none available).
+  void recordCycle(const VehicleStateSample& state, const StatusMsg* status);
+  void forgetBefore(std::uint64_t n);
+
+  mission::MissionConfigs configs_;
+  SimNodeOptions options_;
+  ForestWorld world_;
+  simulator::Simulator sim_;
+  mission::MetricsRecorder recorder_;
+  simulator::DepthFrame frame_;
+  int steps_per_state_{10};
+  double timeout_s_{150.0};
+
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<trustfly_msgs::msg::ForestWorldPubSubType>> world_writer_;
+  std::unique_ptr<dds::Writer<visualization_msgs::msg::MarkerArrayPubSubType>> markers_writer_;
+  std::unique_ptr<dds::Writer<trustfly_msgs::msg::PointCloudPubSubType>> cloud_writer_;
+  std::unique_ptr<dds::Writer<trustfly_msgs::msg::VehicleStatePubSubType>> state_writer_;
+  std::unique_ptr<dds::Writer<rosgraph_msgs::msg::ClockPubSubType>> clock_writer_;
+  std::unique_ptr<dds::Writer<nav_msgs::msg::OdometryPubSubType>> odom_writer_;
+  std::unique_ptr<dds::Writer<tf2_msgs::msg::TFMessagePubSubType>> tf_writer_;
+  std::unique_ptr<dds::Writer<trustfly_msgs::msg::CollisionEventPubSubType>> collision_writer_;
+  Inbox inbox_;
+  std::unique_ptr<dds::Reader<trustfly_msgs::msg::PlannerStatusPubSubType>> status_reader_;
+  std::unique_ptr<dds::Reader<trustfly_msgs::msg::TrajectoryPubSubType>> trajectory_reader_;
+
+  // Node-thread state (never touched by DDS threads).
+  std::map<std::uint64_t, StatusMsg> statuses_;           // by planned_from_sequence
+  std::map<std::uint64_t, TrajectoryMsg> trajectories_;   // by planned_from_sequence
+  std::optional<StatusMsg> newest_status_;
+  std::optional<std::uint64_t> last_recorded_status_;     // realtime: cycles already recorded
+  std::optional<std::uint64_t> last_applied_plan_;        // planned_from_sequence
+  std::uint64_t given_up_before_{0};                      // lockstep: older ticks are over
+  std::set<std::string> logged_reasons_;
+  trustfly_msgs::msg::VehicleState state_msg_;
+  nav_msgs::msg::Odometry odom_msg_;
+  tf2_msgs::msg::TFMessage tf_msg_;
+  SimCounters counters_;
+  std::string failure_;
+};
+
+}  // namespace trustfly::sim
