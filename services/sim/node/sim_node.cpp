@@ -197,6 +197,10 @@ bool SimNode::waitForSubscribers(const std::atomic<bool>& stop) {
     // (volatile), and in lockstep the whole loop would then wait out a timeout.
     if (state_writer_->matched() >= k && cloud_writer_->matched() >= 1 &&
         trajectory_reader_->matched() >= 1 && status_reader_->matched() >= 1) {
+      // Each side of a DDS match sees it at its own time, and the services also match each
+      // other (operator -> planner, trust -> planner, ...): a settle time keeps the volatile
+      // samples of tick 0 from reaching a reader that is not matched yet.
+      std::this_thread::sleep_for(std::chrono::milliseconds(1000));
       return true;
     }
     if (std::chrono::steady_clock::now() >= deadline) {
