@@ -9,7 +9,8 @@ foreach(kind unit integration system)
       set(_enabled FALSE)
       if(_name STREQUAL "common" OR _name STREQUAL "idl" OR _name STREQUAL "report" OR _name STREQUAL "ros2_msgs")
         set(_enabled TRUE)
-      elseif(_name STREQUAL "dds" OR _name STREQUAL "loopback" OR _name STREQUAL "cyclone_dds")
+      elseif(_name STREQUAL "dds" OR _name STREQUAL "loopback" OR _name STREQUAL "cyclone_dds" OR
+             _name STREQUAL "mission_dds")
         set(_enabled ${TRUSTFLY_BUILD_DDS})
       elseif(_name MATCHES "_dds$")
         # <service>_dds: the DDS tests of a service node, built with that service.
