@@ -16,7 +16,9 @@
 
   Intents (timing fitted to the 20 Hz planning loop; deadlines are wall-clock, so they are generous
   enough for lockstep runs slower than real time and only reported, never enforced):
-    state_stream    VehicleState 100 Hz, TrustState 20 Hz: reliable, keep last 4, deadline 100 ms.
+    state_stream    VehicleState 100 Hz, TrustState 20 Hz: reliable, keep last 32 (a lockstep sim
+                    sends 5 states per cycle back to back; a reader that falls behind under load
+                    must not lose a cycle-tick state), deadline 100 ms.
     command         OperatorInput 20 Hz, Trajectory 20 Hz: reliable, keep last 4, deadline 500 ms.
     status          PlannerStatus, CollisionEvent: reliable, keep last 16.
     latched         ForestWorld: reliable, transient local, keep last 1 (late joiners get it).
@@ -116,7 +118,7 @@
         <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos></topic>
     </data_writer>
     <data_reader profile_name="state_stream_reader">
       <qos>
@@ -124,7 +126,7 @@
         <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos></topic>
     </data_reader>
 
     <!-- command -->
