@@ -81,19 +81,7 @@ int main(int argc, char** argv) {
     }
     const auto& m = r.metrics;
     if (!quiet) {
-      std::printf(
-          "trustfly mission: %s forest, %s, pilot %d, seed %llu\n"
-          "  goal reached      %s\n  collisions        %llu\n  distance          %.2f m\n"
-          "  duration          %.2f s\n  average velocity  %.2f m/s\n  jerk integral     %.2f\n"
-          "  operator inputs   %llu\n  average trust     %.3f\n  min clearance     %.3f m\n"
-          "  planner cycle     p50 %.2f ms, p99 %.2f ms (%llu cycles, %llu primitive / %llu brake "
-          "fallbacks)\n  wall time         %.1f s (%.1fx real time)\n",
-          m.id.forest.c_str(), m.id.method.c_str(), m.id.pilot, (unsigned long long)m.id.seed,
-          m.reached_goal ? "yes" : "NO", (unsigned long long)m.collisions, m.distance_m,
-          m.duration_s, m.avg_velocity_mps, m.jerk_integral, (unsigned long long)m.num_inputs,
-          m.avg_trust, m.min_clearance_m, m.planner_cycle_ms_p50, m.planner_cycle_ms_p99,
-          (unsigned long long)m.planner_cycles, (unsigned long long)m.fallback_primitive,
-          (unsigned long long)m.fallback_brake, wall_s, wall_s > 0 ? m.duration_s / wall_s : 0.0);
+      std::fputs(trustfly::mission::formatSummary(m, wall_s).c_str(), stdout);
     }
     return 0;
   } catch (const trustfly::ConfigError& e) {

@@ -115,6 +115,8 @@ std::string metricsJson(const FlightMetrics& m);
 void writeMetricsJson(const std::string& path, const FlightMetrics& m);
 void writeTimelineCsv(const std::string& path, const std::vector<TimelineRow>& rows);
 void writeForestCsv(const std::string& path, const ForestWorld& world);
+// The one-screen summary printed after a flight (trustfly-mission, trustfly-sim).
+std::string formatSummary(const FlightMetrics& m, double wall_s);
 // flights.csv header and one row (columns named as the metrics.json keys).
 std::string flightsCsvHeader();
 std::string flightsCsvRow(const FlightMetrics& m);
