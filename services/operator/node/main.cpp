@@ -1,17 +1,22 @@
 // trustfly-operator: publishes the pilot's stick command as OperatorInput at every cycle tick.
 //   trustfly-operator --pilot synthetic:N|keyboard|ros2 [--seed S] [--config PATH] [--root REPO]
 //                     [--lockstep] [--trace PATH] [--world-timeout SECONDS] [--help]
-// Exit: 0 on a clean stop (SIGINT/SIGTERM, or q in keyboard mode), 1 on a runtime failure,
-// 2 on bad flags or config.
+//                     [--status-file PATH]
+// Exit codes (trustfly/common/service.hpp): 0 on a clean stop (SIGINT/SIGTERM, or q in keyboard
+// mode), 1 on a runtime failure, 2 on bad flags or config.
 #include "operator_node.hpp"
 
 #include "trustfly/common/config.hpp"
+#include "trustfly/common/service.hpp"
+#include "trustfly/dds/endpoint.hpp"
 #include "trustfly/dds/participant.hpp"
 #include "trustfly/operator/raw_terminal.hpp"
 
 #include <unistd.h>
 
-#include <csignal>
+#include <chrono>
+#include <limits>
+#include <stdexcept>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -19,27 +24,7 @@
 
 namespace {
 
-volatile std::sig_atomic_t g_stop = 0;
-void onSignal(int) { g_stop = 1; }
-
-void usage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: trustfly-operator --pilot synthetic:N|keyboard|ros2 [--seed S]\n"
-               "                         [--config PATH] [--root REPO] [--lockstep]\n"
-               "                         [--trace PATH] [--world-timeout SECONDS]\n"
-               "  --pilot synthetic:N  synthetic pilot N (1-based, services/operator/config/"
-               "pilots.yaml)\n"
-               "          keyboard     keyboard teleop on this terminal (stdin must be a tty)\n"
-               "          ros2         geometry_msgs/Twist on /cmd_vel (teleop_twist_*)\n"
-               "  --seed S             mission seed of the synthetic pilot (default: the "
-               "ForestWorld's seed)\n"
-               "  --config PATH        operator config (default %s)\n"
-               "  --root REPO          repository root for the mission configs (default %s)\n"
-               "  --lockstep           act on every cycle tick in order (docs/loop.md)\n"
-               "  --trace PATH         synthetic: per-cycle CSV incl. the pilot's own trust\n"
-               "  --world-timeout S    synthetic: wait this long for ForestWorld (default 30)\n",
-               TRUSTFLY_OPERATOR_CONFIG, TRUSTFLY_SOURCE_ROOT);
-}
+namespace service = trustfly::service;
 
 bool parsePilot(const std::string& v, trustfly::op::OperatorNodeOptions* o) {
   using trustfly::op::PilotKind;
@@ -66,53 +51,40 @@ int main(int argc, char** argv) {
   std::string config_path = TRUSTFLY_OPERATOR_CONFIG;
   std::string root = TRUSTFLY_SOURCE_ROOT;
   bool have_pilot = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "trustfly-operator: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    try {
-      if (a == "--pilot") {
-        const std::string v = value();
-        if (!parsePilot(v, &options)) {
-          std::fprintf(stderr, "trustfly-operator: --pilot '%s' is not synthetic:N, keyboard or ros2\n",
-                       v.c_str());
-          return 2;
-        }
-        have_pilot = true;
-      } else if (a == "--seed") {
-        options.seed = std::stoull(value());
-      } else if (a == "--config") {
-        config_path = value();
-      } else if (a == "--root") {
-        root = value();
-      } else if (a == "--lockstep") {
-        options.lockstep = true;
-      } else if (a == "--trace") {
-        options.trace_path = value();
-      } else if (a == "--world-timeout") {
-        options.world_timeout_s = std::stod(value());
-        if (!(options.world_timeout_s > 0.0)) throw std::invalid_argument("timeout");
-      } else if (a == "--help" || a == "-h") {
-        usage(stdout);
-        return 0;
-      } else {
-        std::fprintf(stderr, "trustfly-operator: unknown argument '%s'\n", a.c_str());
-        usage(stderr);
-        return 2;
-      }
-    } catch (const std::exception&) {
-      std::fprintf(stderr, "trustfly-operator: bad value for %s\n", a.c_str());
-      return 2;
-    }
-  }
+  service::Flags flags("trustfly-operator",
+                       "--pilot synthetic:N|keyboard|ros2 [--seed S] [--config PATH] "
+                       "[--root REPO] [--lockstep] [--trace PATH] [--world-timeout SECONDS]");
+  flags.value("--pilot", "P",
+              "synthetic:N (services/operator/config/pilots.yaml), keyboard (this terminal) "
+              "or ros2 (geometry_msgs/Twist on /cmd_vel)",
+              [&](const std::string& v) {
+                if (!parsePilot(v, &options)) {
+                  throw std::invalid_argument("'" + v + "' is not synthetic:N, keyboard or ros2");
+                }
+                have_pilot = true;
+              });
+  flags.value("--seed", "S", "mission seed of the synthetic pilot (default: the ForestWorld's)",
+              [&](const std::string& v) {
+                options.seed = static_cast<std::uint64_t>(service::parseInteger(
+                    v, 0, std::numeric_limits<long long>::max()));
+              });
+  flags.value("--config", "PATH",
+              std::string("operator config (default ") + TRUSTFLY_OPERATOR_CONFIG + ")",
+              [&](const std::string& v) { config_path = v; });
+  flags.value("--root", "REPO", "repository root for the mission configs",
+              [&](const std::string& v) { root = v; });
+  flags.flag("--lockstep", "act on every cycle tick in order (docs/loop.md)",
+             [&] { options.lockstep = true; });
+  flags.value("--trace", "PATH", "synthetic: per-cycle CSV incl. the pilot's own trust",
+              [&](const std::string& v) { options.trace_path = v; });
+  flags.value("--world-timeout", "S", "synthetic: wait this long for ForestWorld (default 30)",
+              [&](const std::string& v) {
+                options.world_timeout_s = service::parseNumber(v, 1e-3, 1e6);
+              });
+  if (const auto rc = flags.parse(argc, argv)) return *rc;
   if (!have_pilot) {
     std::fprintf(stderr, "trustfly-operator: --pilot is required\n");
-    usage(stderr);
+    flags.usage(stderr);
     return 2;
   }
   if (options.kind == op::PilotKind::kKeyboard && ::isatty(STDIN_FILENO) != 1) {
@@ -133,19 +105,15 @@ int main(int argc, char** argv) {
       throw ConfigError(config_path + ": operator: required section is missing");
     }
     config = op::loadOperatorConfigFile(config_path);
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "trustfly-operator: config error: %s\n", e.what());
-    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trustfly-operator: config error: %s\n", e.what());
     return 2;
   }
 
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
+  service::installSignalHandlers();
   try {
     trustfly::dds::Participant participant(
-        trustfly::dds::ParticipantOptions::named("trustfly_operator"));
+        trustfly::dds::ParticipantOptions::named("trustfly-operator"));
     std::unique_ptr<op::OperatorNode> node;
     try {
       node = std::make_unique<op::OperatorNode>(participant, options, mission, config);
@@ -153,41 +121,45 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "trustfly-operator: %s\n", e.what());
       return 2;
     }
-    node->start();
-    std::printf("trustfly-operator: ready\n");
-    std::fflush(stdout);
-
-    if (options.kind == op::PilotKind::kKeyboard) {
-      // The raw-terminal loop runs here; the node thread publishes at the cycle ticks.
-      op::RawTerminal terminal(STDIN_FILENO);
-      std::fprintf(stderr, "%s", op::keyboardLegend(config.keyboard).c_str());
-      op::KeyDecoder decoder;
-      unsigned char buffer[64];
-      while (g_stop == 0 && !node->failed() && !node->quitRequested()) {
-        const int n = terminal.read(buffer, sizeof(buffer), 100);
-        if (n < 0) break;  // end of input: the terminal went away
-        if (n == 0) {
-          decoder.flush();  // a lone ESC
-          continue;
+    service::NodeHooks hooks;
+    hooks.run = [&](const std::atomic<bool>& stop) {
+      node->start();
+      if (options.kind == op::PilotKind::kKeyboard) {
+        // The raw-terminal loop runs here; the node thread publishes at the cycle ticks.
+        op::RawTerminal terminal(STDIN_FILENO);
+        std::fprintf(stderr, "%s", op::keyboardLegend(config.keyboard).c_str());
+        op::KeyDecoder decoder;
+        unsigned char buffer[64];
+        while (!stop.load() && !node->failed() && !node->quitRequested()) {
+          const int n = terminal.read(buffer, sizeof(buffer), 100);
+          if (n < 0) break;  // end of input: the terminal went away
+          if (n == 0) {
+            decoder.flush();  // a lone ESC
+            continue;
+          }
+          for (int k = 0; k < n && !node->quitRequested(); ++k) {
+            node->onKey(decoder.feed(buffer[k]));
+          }
         }
-        for (int k = 0; k < n && !node->quitRequested(); ++k) {
-          node->onKey(decoder.feed(buffer[k]));
+        std::fprintf(stderr, "\n");
+      } else {
+        while (!stop.load() && !node->failed()) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(50));
         }
       }
-      std::fprintf(stderr, "\n");
-    } else {
-      while (g_stop == 0 && !node->failed()) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      }
-    }
-    node->stop();
-    const bool failed = node->failed();
-    if (failed) {
-      std::fprintf(stderr, "trustfly-operator: %s\n", node->failure().c_str());
-    }
-    std::printf("%s\n", node->summary().c_str());
-    std::fflush(stdout);
-    return failed ? 1 : 0;
+      node->stop();
+      return 0;
+    };
+    hooks.failed = [&] { return node->failed(); };
+    hooks.failure = [&] { return node->failure(); };
+    hooks.summary = [&] { return node->summary(); };
+    hooks.health = [&] {
+      service::Health h;
+      h.counters = service::countersFromSummary(node->summary());
+      h.matched = trustfly::dds::matchedEndpoints(participant);
+      return h;
+    };
+    return service::runNode(flags, hooks);
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "trustfly-operator: config error: %s\n", e.what());
     return 2;

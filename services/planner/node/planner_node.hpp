@@ -67,6 +67,7 @@ class PlannerNode {
   bool failed() const { return failed_.load(); }
   const std::string& failure() const { return failure_; }
   PlannerNodeCounters counters() const;
+  const dds::Participant& participant() const { return *participant_; }
   std::string summary() const;
 
  private:

@@ -1,88 +1,72 @@
 // trustfly-sim: the simulator service (SPEC 3.2, docs/loop.md). See services/sim/README.md.
+// Exit codes (trustfly/common/service.hpp): 0 mission ended or clean stop, 1 runtime failure
+// (subscribers missing, physics failed, reports not written), 2 bad flags or config.
 #include "sim_node.hpp"
 
 #include "trustfly/common/config.hpp"
+#include "trustfly/common/service.hpp"
+#include "trustfly/dds/endpoint.hpp"
 #include "trustfly/simulator/forest_generator.hpp"
 
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
-#include <cstdlib>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
-namespace {
-
-std::atomic<bool> g_stop{false};
-void onSignal(int) { g_stop.store(true); }
-
-void usage(std::FILE* to) {
-  std::fprintf(to,
-               "usage: trustfly-sim [--forest sparse|medium|dense] [--seed S]\n"
-               "                    [--speed lockstep|realtime|N] [--lockstep] [--timeout-s T]\n"
-               "                    [--out DIR] [--root REPO] [--config SIMULATOR_YAML]\n"
-               "                    [--method NAME] [--pilot N] [--wait-subscribers K]\n"
-               "                    [--wait-timeout-s W]\n");
-}
-
-}  // namespace
+namespace service = trustfly::service;
 
 int main(int argc, char** argv) {
   trustfly::sim::SimNodeOptions options;
   options.id.forest = "dense";
   std::string root = TRUSTFLY_SOURCE_ROOT, config_path;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "trustfly-sim: %s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    try {
-      if (a == "--forest") options.id.forest = value();
-      else if (a == "--seed") options.id.seed = std::stoull(value());
-      else if (a == "--method") options.id.method = value();
-      else if (a == "--pilot") options.id.pilot = std::stoi(value());
-      else if (a == "--out") options.out_dir = value();
-      else if (a == "--root") root = value();
-      else if (a == "--config") config_path = value();
-      else if (a == "--timeout-s") options.timeout_s = std::stod(value());
-      else if (a == "--wait-subscribers") options.wait_subscribers = std::stoi(value());
-      else if (a == "--wait-timeout-s") options.lockstep_wait_timeout_s = std::stod(value());
-      else if (a == "--lockstep") options.lockstep = true;
-      else if (a == "--speed") {
-        const std::string s = value();
-        options.lockstep = s == "lockstep";
-        options.speed_factor = (s == "lockstep" || s == "realtime") ? 1.0 : std::stod(s);
-      } else if (a == "--help" || a == "-h") {
-        usage(stdout);
-        return 0;
-      } else {
-        std::fprintf(stderr, "trustfly-sim: unknown argument '%s'\n", a.c_str());
-        usage(stderr);
-        return 2;
-      }
-    } catch (const std::exception&) {
-      std::fprintf(stderr, "trustfly-sim: bad value for %s\n", a.c_str());
-      return 2;
-    }
-  }
-  if (!(options.speed_factor > 0.0) || options.wait_subscribers < 0 || options.id.pilot < 1 ||
-      options.timeout_s < 0.0 || !(options.lockstep_wait_timeout_s > 0.0)) {
-    std::fprintf(stderr, "trustfly-sim: --speed N needs N > 0, --wait-subscribers K >= 0, "
-                         "--pilot N >= 1, --timeout-s T >= 0, --wait-timeout-s W > 0\n");
-    return 2;
-  }
-  try {
-    trustfly::simulator::parseDensity(options.id.forest);
-    trustfly::mission::parseMethod(options.id.method);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "trustfly-sim: %s\n", e.what());
-    return 2;
-  }
+  const double kMax = std::numeric_limits<double>::max();
+  service::Flags flags("trustfly-sim",
+                       "[--forest sparse|medium|dense] [--seed S] [--speed lockstep|realtime|N]\n"
+                       "                    [--lockstep] [--timeout-s T] [--out DIR] [--root REPO]\n"
+                       "                    [--config SIMULATOR_YAML] [--method NAME] [--pilot N]\n"
+                       "                    [--wait-subscribers K] [--wait-timeout-s W]");
+  flags.value("--forest", "F", "sparse | medium | dense (default dense)", [&](const std::string& v) {
+    trustfly::simulator::parseDensity(v);
+    options.id.forest = v;
+  });
+  flags.value("--seed", "S", "forest seed", [&](const std::string& v) {
+    options.id.seed =
+        static_cast<std::uint64_t>(service::parseInteger(v, 0, std::numeric_limits<long long>::max()));
+  });
+  flags.value("--method", "NAME", "method recorded in metrics.json", [&](const std::string& v) {
+    trustfly::mission::parseMethod(v);
+    options.id.method = v;
+  });
+  flags.value("--pilot", "N", "pilot recorded in metrics.json (>= 1)", [&](const std::string& v) {
+    options.id.pilot = static_cast<int>(service::parseInteger(v, 1, 1000000));
+  });
+  flags.value("--out", "DIR", "write metrics.json and timeline.csv there on exit",
+              [&](const std::string& v) { options.out_dir = v; });
+  flags.value("--root", "REPO", "repository root for the mission configs",
+              [&](const std::string& v) { root = v; });
+  flags.value("--config", "PATH", "simulator YAML (default: from --root)",
+              [&](const std::string& v) { config_path = v; });
+  flags.value("--timeout-s", "T", "end the flight after T s of sim time (0: config)",
+              [&](const std::string& v) { options.timeout_s = service::parseNumber(v, 0.0, kMax); });
+  flags.value("--wait-subscribers", "K", "wait for K subscribers of the state before flying",
+              [&](const std::string& v) {
+                options.wait_subscribers = static_cast<int>(service::parseInteger(v, 0, 1000));
+              });
+  flags.value("--wait-timeout-s", "W", "lockstep wait per cycle before proceeding (> 0)",
+              [&](const std::string& v) {
+                options.lockstep_wait_timeout_s = service::parseNumber(v, 1e-6, kMax);
+              });
+  flags.flag("--lockstep", "same as --speed lockstep", [&] { options.lockstep = true; });
+  flags.value("--speed", "V", "lockstep | realtime | N (N x real time, N > 0)",
+              [&](const std::string& v) {
+                options.lockstep = v == "lockstep";
+                options.speed_factor = (v == "lockstep" || v == "realtime")
+                                           ? 1.0
+                                           : service::parseNumber(v, 1e-6, 1e6);
+              });
+  if (const auto rc = flags.parse(argc, argv)) return *rc;
+
   trustfly::mission::MissionConfigs configs;
   try {
     configs = trustfly::mission::loadMissionConfigs(root);
@@ -98,31 +82,36 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
+  service::installSignalHandlers();
   try {
     trustfly::sim::SimNode node(configs, options);
-    std::printf("trustfly-sim: ready\n");
-    std::fflush(stdout);
-    const auto t0 = std::chrono::steady_clock::now();
-    const trustfly::sim::RunOutcome outcome = node.run(g_stop);
-    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    int code = 0;
-    if (outcome == trustfly::sim::RunOutcome::kNoSubscribers) {
-      std::fprintf(stderr, "trustfly-sim: subscribers missing %s\n", node.failure().c_str());
-      code = 1;
-    } else {
+    service::NodeHooks hooks;
+    hooks.run = [&](const std::atomic<bool>& stop) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const trustfly::sim::RunOutcome outcome = node.run(stop);
+      const double wall_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      int code = 0;
+      if (outcome == trustfly::sim::RunOutcome::kNoSubscribers) {
+        std::fprintf(stderr, "trustfly-sim: subscribers missing %s\n", node.failure().c_str());
+        return 1;
+      }
       if (outcome == trustfly::sim::RunOutcome::kSimulatorFailed) {
         std::fprintf(stderr, "trustfly-sim: %s\n", node.failure().c_str());
         code = 1;
       }
       if (!node.writeReports()) code = 1;
-      const trustfly::mission::FlightMetrics m = node.metrics();
-      std::fputs(trustfly::mission::formatSummary(m, wall_s).c_str(), stdout);
-    }
-    std::printf("%s\n", node.counters().line().c_str());
-    std::fflush(stdout);
-    return code;
+      std::fputs(trustfly::mission::formatSummary(node.metrics(), wall_s).c_str(), stdout);
+      return code;
+    };
+    hooks.summary = [&] { return node.counters().line(); };
+    hooks.health = [&] {
+      service::Health h;
+      h.counters = service::countersFromSummary(node.counters().line());
+      h.matched = trustfly::dds::matchedEndpoints(node.participant());
+      return h;
+    };
+    return service::runNode(flags, hooks);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trustfly-sim: %s\n", e.what());
     return 1;

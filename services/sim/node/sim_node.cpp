@@ -104,7 +104,7 @@ SimNode::SimNode(const mission::MissionConfigs& configs, const SimNodeOptions& o
       std::max(1, static_cast<int>(std::lround(configs_.loop.state_period_s / sim_.stepSize())));
   timeout_s_ = options_.timeout_s > 0.0 ? options_.timeout_s : configs_.loop.timeout_s;
 
-  participant_ = std::make_unique<dds::Participant>(dds::ParticipantOptions::named("trustfly_sim"));
+  participant_ = std::make_unique<dds::Participant>(dds::ParticipantOptions::named("trustfly-sim"));
   dds::Participant& p = *participant_;
   world_writer_ = std::make_unique<decltype(world_writer_)::element_type>(p, dds::topics::kWorld);
   markers_writer_ =

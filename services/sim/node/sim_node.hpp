@@ -40,6 +40,7 @@ struct SimNodeOptions {
 };
 
 // What the node counted; printed as one line on exit.
+// Atomic: the run thread counts, the status thread (service runner) reads.
 struct SimCounters {
   std::uint64_t state_ticks{0};
   std::uint64_t cycle_ticks{0};
@@ -86,6 +87,7 @@ class SimNode {
   bool writeReports() const;
 
   const SimCounters& counters() const { return counters_; }
+  const dds::Participant& participant() const { return *participant_; }
   const ForestWorld& world() const { return world_; }
   const std::string& failure() const { return failure_; }
 

@@ -1,61 +1,22 @@
 // trustfly-trust: the MPD trust service (README "DDS node"), or the replay CLI with --replay.
 //   trustfly-trust [--lockstep] [--config trust.yaml] [--root REPO] [--set key=value ...]
-//                  [--wait-timeout S] [--max-esdf-age S]
+//                  [--wait-timeout S] [--max-esdf-age S] [--status-file PATH]
 //   trustfly-trust --replay IN.csv --out OUT.csv [--config trust.yaml] [--set key=value ...]
-// Exit: 0 clean stop (SIGINT/SIGTERM), 1 runtime failure, 2 usage or config error.
+// Exit codes (trustfly/common/service.hpp): 0 clean stop, 1 runtime failure, 2 usage or config.
 #include "trust_node.hpp"
 
 #include "trustfly/common/config.hpp"
+#include "trustfly/common/service.hpp"
+#include "trustfly/dds/endpoint.hpp"
 #include "trustfly/mission/mission.hpp"
 #include "trustfly/trust/replay.hpp"
 
-#include <atomic>
-#include <chrono>
-#include <cmath>
-#include <csignal>
-#include <signal.h>
 #include <cstdio>
+#include <limits>
 #include <string>
-#include <thread>
 #include <vector>
 
-namespace {
-
-std::atomic<bool> g_stop{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
-
-void onSignal(int) { g_stop.store(true); }
-
-void usage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: trustfly-trust [--lockstep] [--config trust.yaml] [--root REPO]\n"
-               "                      [--set key=value ...] [--wait-timeout S] [--max-esdf-age S]\n"
-               "       trustfly-trust --replay IN.csv --out OUT.csv [--config trust.yaml] "
-               "[--set key=value ...]\n"
-               "  --lockstep         wait for VehicleState(n) and LocalEsdf(n) of each cycle tick\n"
-               "  --config PATH      trust model YAML (default: %s)\n"
-               "  --root REPO        repository root for the loop config (default: %s)\n"
-               "  --set key=value    override a trust key (relative to `trust:`)\n"
-               "  --wait-timeout S   lockstep wait for LocalEsdf(n), wall-clock s (default 10)\n"
-               "  --max-esdf-age S   realtime: skip the sample on an older ESDF, sim s (default 0.5)\n",
-               TRUSTFLY_DEFAULT_TRUST_CONFIG, TRUSTFLY_SOURCE_ROOT);
-}
-
-bool parsePositive(const std::string& text, double* value) {
-  try {
-    size_t used = 0;
-    const double v = std::stod(text, &used);
-    if (used != text.size() || !std::isfinite(v) || !(v > 0.0)) {
-      return false;
-    }
-    *value = v;
-    return true;
-  } catch (const std::exception&) {
-    return false;
-  }
-}
-
-}  // namespace
+namespace service = trustfly::service;
 
 int main(int argc, char** argv) {
   if (const std::optional<int> rc = trustfly::trust::runTrustCli(argc, argv)) {
@@ -64,40 +25,31 @@ int main(int argc, char** argv) {
   std::string config_path, root = TRUSTFLY_SOURCE_ROOT;
   std::vector<std::string> overrides;
   trustfly::trust::TrustNodeConfig node_config;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const bool takes_value = a == "--config" || a == "--root" || a == "--set" ||
-                             a == "--wait-timeout" || a == "--max-esdf-age";
-    if (takes_value && i + 1 >= argc) {
-      std::fprintf(stderr, "trustfly-trust: %s needs a value\n", a.c_str());
-      usage(stderr);
-      return 2;
-    }
-    if (a == "--lockstep") {
-      node_config.lockstep = true;
-    } else if (a == "--config") {
-      config_path = argv[++i];
-    } else if (a == "--root") {
-      root = argv[++i];
-    } else if (a == "--set") {
-      overrides.emplace_back(argv[++i]);
-    } else if (a == "--wait-timeout" || a == "--max-esdf-age") {
-      double* target =
-          a == "--wait-timeout" ? &node_config.wait_timeout_s : &node_config.max_esdf_age_s;
-      if (!parsePositive(argv[++i], target)) {
-        std::fprintf(stderr, "trustfly-trust: %s needs a positive number of seconds, got '%s'\n",
-                     a.c_str(), argv[i]);
-        return 2;
-      }
-    } else if (a == "--help" || a == "-h") {
-      usage(stdout);
-      return 0;
-    } else {
-      std::fprintf(stderr, "trustfly-trust: unknown argument '%s'\n", a.c_str());
-      usage(stderr);
-      return 2;
-    }
-  }
+  const double kMax = std::numeric_limits<double>::max();
+  service::Flags flags("trustfly-trust",
+                       "[--lockstep] [--config trust.yaml] [--root REPO] [--set key=value ...] "
+                       "[--wait-timeout S] [--max-esdf-age S]\n"
+                       "       trustfly-trust --replay IN.csv --out OUT.csv [--config trust.yaml] "
+                       "[--set key=value ...]");
+  flags.flag("--lockstep", "wait for VehicleState(n) and LocalEsdf(n) of each cycle tick",
+             [&] { node_config.lockstep = true; });
+  flags.value("--config", "PATH",
+              std::string("trust model YAML (default ") + TRUSTFLY_DEFAULT_TRUST_CONFIG + ")",
+              [&](const std::string& v) { config_path = v; });
+  flags.value("--root", "REPO", "repository root for the loop config",
+              [&](const std::string& v) { root = v; });
+  flags.value("--set", "key=value", "override a trust key (relative to `trust:`), repeatable",
+              [&](const std::string& v) { overrides.push_back(v); });
+  flags.value("--wait-timeout", "S", "lockstep wait for LocalEsdf(n), wall-clock s (default 10)",
+              [&](const std::string& v) {
+                node_config.wait_timeout_s = service::parseNumber(v, 1e-6, kMax);
+              });
+  flags.value("--max-esdf-age", "S", "realtime: skip the sample on an older ESDF (default 0.5)",
+              [&](const std::string& v) {
+                node_config.max_esdf_age_s = service::parseNumber(v, 1e-6, kMax);
+              });
+  if (const auto rc = flags.parse(argc, argv)) return *rc;
+
   if (config_path.empty()) {
     // The trust file of the same tree as the loop config (= the compiled-in default file).
     config_path = root == TRUSTFLY_SOURCE_ROOT ? std::string(TRUSTFLY_DEFAULT_TRUST_CONFIG)
@@ -107,39 +59,33 @@ int main(int argc, char** argv) {
     const trustfly::mission::MissionConfigs configs = trustfly::mission::loadMissionConfigs(root);
     node_config.cycle_every_states = configs.loop.cycle_every_states;
     node_config.trust = trustfly::trust::loadTrustConfigFile(config_path, overrides);
-  } catch (const trustfly::ConfigError& e) {
-    std::fprintf(stderr, "trustfly-trust: config error: %s\n", e.what());
-    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trustfly-trust: config error: %s\n", e.what());
     return 2;
   }
 
-  struct sigaction action {};
-  action.sa_handler = onSignal;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-
+  service::installSignalHandlers();
   try {
     trustfly::trust::TrustNode node(node_config);
-    node.start();
     std::fprintf(stderr, "trustfly-trust: %s mode, domain %d, cycle every %d states\n",
                  node_config.lockstep ? "lockstep" : "realtime", node.domainId(),
                  node_config.cycle_every_states);
-    std::printf("trustfly-trust: ready\n");
-    std::fflush(stdout);
-    while (!g_stop.load() && !node.failed()) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    node.stop();
-    std::printf("%s\n", node.summary().c_str());
-    std::fflush(stdout);
-    if (node.failed()) {
-      std::fprintf(stderr, "trustfly-trust: %s\n", node.failure().c_str());
-      return 1;
-    }
-    return 0;
+    service::NodeHooks hooks;
+    hooks.start = [&] { node.start(); };
+    hooks.stop = [&] { node.stop(); };
+    hooks.failed = [&] { return node.failed(); };
+    hooks.failure = [&] { return node.failure(); };
+    hooks.summary = [&] { return node.summary(); };
+    hooks.health = [&] {
+      service::Health h;
+      h.counters = service::countersFromSummary(node.summary());
+      h.matched = trustfly::dds::matchedEndpoints(node.participant());
+      return h;
+    };
+    return service::runNode(flags, hooks);
+  } catch (const trustfly::ConfigError& e) {
+    std::fprintf(stderr, "trustfly-trust: config error: %s\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trustfly-trust: %s\n", e.what());
     return 1;

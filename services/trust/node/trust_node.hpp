@@ -81,6 +81,7 @@ class TrustNode {
 
   int domainId() const { return participant_->domainId(); }
   const TrustNodeCounters& counters() const { return counters_; }
+  const dds::Participant& participant() const { return *participant_; }
   std::string summary() const;  // one line of counters
 
  private:

@@ -22,6 +22,8 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 #include <thread>
 
 namespace trustfly::dds {
@@ -32,6 +34,10 @@ namespace detail {
 void checkZeroCopyCapable(const std::string& topic, eprosima::fastdds::dds::TopicDataType* type);
 bool waitUntil(const std::function<bool()>& done, double timeout_s);
 }  // namespace detail
+
+// Every writer and reader of the participant with its number of matched remote endpoints, as
+// ("pub <topic>" | "sub <topic>", count), sorted: the `matched` member of a service's status.
+std::vector<std::pair<std::string, std::uint64_t>> matchedEndpoints(const Participant& participant);
 
 template <typename PubSubT>
 class Writer {
