@@ -2,7 +2,12 @@
 // (ray casting, log-odds, incremental OctoMap) + exact signed ESDF over the 128 x 128 x 32 window,
 // flown through a dense forest at 2 m/s with 20 Hz clouds. In the same run, the naive pipeline
 // (OctoMap insertPointCloud + DynamicEDTOctomap over the same window) for the ratio.
-// Usage: trustfly_bench_perception [--json PATH] [--frames N] [--naive-frames N]
+// Usage: trustfly_bench_perception [--json PATH] [--frames N] [--naive-frames N] [--only-default]
+// --only-default runs the headline series alone (and the naive one unless --naive-frames 0), e.g.
+// for an instruction count that does not depend on the machine's load:
+//   valgrind --tool=callgrind --toggle-collect='*LocalMapper::integrate*'
+//     --toggle-collect='*LocalMapper::recenter*' --toggle-collect='*LocalMapper::computeEsdf*'
+//     trustfly_bench_perception --frames 150 --naive-frames 0 --only-default   (one line)
 #include <dynamicEDT3D/dynamicEDTOctomap.h>
 #include <octomap/OcTree.h>
 
@@ -26,6 +31,13 @@ using trustfly::bench::percentile;
 using trustfly::bench::Report;
 using trustfly::perception::LocalMapper;
 using trustfly::perception::PointCloudInput;
+
+bool flagArg(int argc, char** argv, const char* name) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], name) == 0) return true;
+  }
+  return false;
+}
 
 int intArg(int argc, char** argv, const char* name, int fallback) {
   for (int i = 1; i + 1 < argc; ++i) {
@@ -142,6 +154,7 @@ void addRow(Report* report, const std::string& name, const Series& s) {
 int main(int argc, char** argv) {
   const int frames = intArg(argc, argv, "--frames", 300);
   const int naive_frames = intArg(argc, argv, "--naive-frames", 5);
+  const bool only_default = flagArg(argc, argv, "--only-default");
   const trustfly::ForestWorld world = trustfly::bench::denseForest(7, 200);
   Report report("perception");
 
@@ -168,36 +181,35 @@ int main(int argc, char** argv) {
   report.metric("points_per_cloud", 160.0 * 96.0);
 
   // ---- ours, every ray cast in full (no end dedupe, no bundling): the coverage reference -----
-  LocalMapper::Config exact = cfg;
-  exact.dedupe_rays = false;
-  const Series ours_exact = runOurs(exact, world, std::max(20, frames / 5), &writes, &occupied);
-  addRow(&report, "local grid + FH EDT (dedupe_rays false: every ray in full)", ours_exact);
-  report.metric("exact_rays_update_ms_p50", percentile(ours_exact.total_ms, 50));
-  report.metric("exact_rays_update_cpu_ms_p50", percentile(ours_exact.cpu_total_ms, 50));
-  // Same frames (the first frames / 5) in both series: the default's coverage of the exact one.
-  {
+  if (!only_default) {
+    LocalMapper::Config exact = cfg;
+    exact.dedupe_rays = false;
+    const Series ours_exact = runOurs(exact, world, std::max(20, frames / 5), &writes, &occupied);
+    addRow(&report, "local grid + FH EDT (dedupe_rays false: every ray in full)", ours_exact);
+    report.metric("exact_rays_update_ms_p50", percentile(ours_exact.total_ms, 50));
+    report.metric("exact_rays_update_cpu_ms_p50", percentile(ours_exact.cpu_total_ms, 50));
+    // Same frames (the first frames / 5) in both series: the default's coverage of the exact one.
     const Series head = runOurs(cfg, world, std::max(20, frames / 5), &writes, &occupied);
     report.metric("default_observed_over_exact", head.observed_voxels / ours_exact.observed_voxels);
+
+    // ---- ours, hits-only clouds (the simulator's sensor format) ------------------------------
+    double hit_points = 0.0;
+    const Series ours_hits =
+        runOurs(cfg, world, std::max(20, frames / 5), &writes, &occupied, false, &hit_points);
+    addRow(&report, "local grid + FH EDT (default, hits-only cloud)", ours_hits);
+    report.metric("hits_only_update_ms_p50", percentile(ours_hits.total_ms, 50));
+    report.metric("hits_only_points_per_cloud", hit_points);
+
+    // ---- ours, stopping at the first shared voxel (fastest, most approximate) --------------
+    LocalMapper::Config eager = cfg;
+    eager.ray_early_stop_voxels = 1;
+    const Series ours_eager = runOurs(eager, world, std::max(20, frames / 5), &writes, &occupied);
+    addRow(&report, "local grid + FH EDT (approximate rays, ray_early_stop_voxels 1)", ours_eager);
+    report.metric("early_stop1_update_ms_p50", percentile(ours_eager.total_ms, 50));
   }
 
-  // ---- ours, hits-only clouds (the simulator's sensor format) --------------------------------
-  double hit_points = 0.0;
-  const Series ours_hits =
-      runOurs(cfg, world, std::max(20, frames / 5), &writes, &occupied, false, &hit_points);
-  addRow(&report, "local grid + FH EDT (default, hits-only cloud)", ours_hits);
-  report.metric("hits_only_update_ms_p50", percentile(ours_hits.total_ms, 50));
-  report.metric("hits_only_points_per_cloud", hit_points);
-
-  // ---- ours, stopping at the first shared voxel (fastest, most approximate) ----------------
-  LocalMapper::Config eager = cfg;
-  eager.ray_early_stop_voxels = 1;
-  const Series ours_eager = runOurs(eager, world, std::max(20, frames / 5), &writes, &occupied);
-  addRow(&report, "local grid + FH EDT (approximate rays, ray_early_stop_voxels 1)", ours_eager);
-
-  report.metric("early_stop1_update_ms_p50", percentile(ours_eager.total_ms, 50));
-
   // ---- naive: OctoMap insertPointCloud + DynamicEDTOctomap over the same window ------------
-  {
+  if (naive_frames > 0) {
     octomap::OcTree tree(cfg.resolution_m);
     trustfly::bench::DepthSensor sensor;
     std::vector<float> cloud;

@@ -25,7 +25,7 @@ perception:
     ground_as_obstacle: true
     ground_z_m: 0.0
     ground_hit_tolerance_m: 0.05
-    max_distance_m: 10.0
+    max_distance_m: 10.0           # ESDF clamp [m]; the EDT is exact up to it (no truncation)
     max_points: 65536
     non_finite_points: reject      # reject (whole cloud) | skip (the point)
   global_map:

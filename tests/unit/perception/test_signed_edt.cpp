@@ -1,9 +1,11 @@
 // SignedEdt: exactness against brute force, and accuracy against analytic geometry.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "analytic_world.hpp"
@@ -107,6 +109,117 @@ TEST(SignedEdt, GivenEmptyOrFullGridWhenTransformedThenValuesClampToMaxDistance)
   const float bound[3] = {-0.05f, 0.05f, 0.15f};
   edt.compute(grid.data(), 0.1, 7.5f, bound, out.data());
   for (int i = 0; i < 60; ++i) EXPECT_EQ(out[i], bound[i / 20]);
+}
+
+// Brute-force squared distances (voxel units) to the nearest occupied and the nearest free voxel.
+void bruteForce(const std::vector<std::uint8_t>& grid, const Eigen::Vector3i& size,
+                std::vector<float>* to_occ, std::vector<float>* to_free) {
+  const int n = size.prod();
+  std::vector<int> occupied, free;
+  for (int i = 0; i < n; ++i) (grid[i] ? occupied : free).push_back(i);
+  to_occ->assign(n, SignedEdt::kInfinity);
+  to_free->assign(n, SignedEdt::kInfinity);
+  const int sx = size.x(), sxy = size.x() * size.y();
+  for (int i = 0; i < n; ++i) {
+    const int x = i % sx, y = (i / sx) % size.y(), z = i / sxy;
+    for (int j : grid[i] ? free : occupied) {
+      const int a = j % sx - x, b = (j / sx) % size.y() - y, c = j / sxy - z;
+      float& best = grid[i] ? (*to_free)[i] : (*to_occ)[i];
+      best = std::min(best, float(a * a + b * b + c * c));
+    }
+    if (grid[i])
+      (*to_occ)[i] = 0.0f;
+    else
+      (*to_free)[i] = 0.0f;
+  }
+}
+
+void expectExact(SignedEdt* edt, const std::vector<std::uint8_t>& grid, const Eigen::Vector3i& size,
+                 const char* what) {
+  std::vector<float> out(size.prod()), to_occ, to_free;
+  edt->compute(grid.data(), 0.1, 1000.0f, nullptr, out.data());
+  bruteForce(grid, size, &to_occ, &to_free);
+  for (int i = 0; i < size.prod(); ++i) {
+    ASSERT_EQ(edt->squaredDistanceToOccupied()[i], to_occ[i]) << what << " voxel " << i;
+    ASSERT_EQ(edt->squaredDistanceToFree()[i], to_free[i]) << what << " voxel " << i;
+    const float expected =
+        grid[i] ? -(std::sqrt(to_free[i]) - 1.0f) * 0.1f : std::sqrt(to_occ[i]) * 0.1f;
+    ASSERT_NEAR(out[i], std::clamp(expected, -1000.0f, 1000.0f), 1e-5f) << what << " voxel " << i;
+  }
+}
+
+TEST(SignedEdt, GivenOnlyBoundaryOccupiedVoxelsWhenTransformedThenInsideIsSkippedAndExact) {
+  // GIVEN thin vertical "trunk" columns (partly observed) and scattered voxels: every occupied
+  // voxel has a free face neighbour
+  const Eigen::Vector3i size(24, 20, 12);
+  auto at = [&](int x, int y, int z) { return x + size.x() * (y + size.y() * z); };
+  std::vector<std::uint8_t> grid(size.prod(), 0);
+  for (int z = 2; z < 12; ++z) grid[at(5, 7, z)] = 1;  // full-height trunk column
+  for (int z = 2; z < 12; ++z) grid[at(6, 7, z)] = 1;  // its neighbour column (a 2-voxel wall)
+  for (int z = 4; z < 9; ++z) grid[at(17, 3, z)] = 1;  // partly observed trunk
+  grid[at(0, 0, 0)] = 1;                               // window corner
+  grid[at(23, 19, 11)] = 1;
+  SignedEdt edt(size);
+  // WHEN transformed THEN the inside transform is skipped and distances equal brute force
+  expectExact(&edt, grid, size, "boundary only");
+  EXPECT_FALSE(edt.lastComputeRanInside());
+}
+
+TEST(SignedEdt, GivenInteriorVoxelAtTheWindowBorderWhenTransformedThenInsideRunsAndIsExact) {
+  // GIVEN a 2 x 2 x 2 block in a window corner: voxel (0,0,0) has only occupied neighbours inside
+  // the window (the ones beyond it do not exist, so they are not free), its distance to free
+  // space is 2, not 1
+  const Eigen::Vector3i size(9, 8, 7);
+  auto at = [&](int x, int y, int z) { return x + size.x() * (y + size.y() * z); };
+  std::vector<std::uint8_t> grid(size.prod(), 0);
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 2; ++y)
+      for (int x = 0; x < 2; ++x) grid[at(x, y, z)] = 1;
+  SignedEdt edt(size);
+  expectExact(&edt, grid, size, "corner block");
+  EXPECT_TRUE(edt.lastComputeRanInside());
+  EXPECT_EQ(edt.squaredDistanceToFree()[at(0, 0, 0)], 4.0f);
+  // WHEN the same object then gets a grid without interior voxels THEN no state leaks
+  grid.assign(size.prod(), 0);
+  grid[at(4, 4, 3)] = 1;
+  expectExact(&edt, grid, size, "single voxel");
+  EXPECT_FALSE(edt.lastComputeRanInside());
+  // ...and a full grid (no free voxel at all: every inside distance is infinite)
+  grid.assign(size.prod(), 1);
+  expectExact(&edt, grid, size, "full grid");
+  EXPECT_TRUE(edt.lastComputeRanInside());
+}
+
+TEST(SignedEdt, GivenRandomSequenceOfGridsWhenTransformedByOneObjectThenEachEqualsBruteForce) {
+  // GIVEN one object fed random grids of varying density and vertical structure in sequence
+  // (both inside paths, copied and transformed rows, empty grids)
+  const Eigen::Vector3i size(21, 17, 10);
+  SignedEdt edt(size);
+  std::mt19937 rng(99);
+  for (int k = 0; k < 12; ++k) {
+    std::vector<std::uint8_t> grid(size.prod(), 0);
+    const double p = k % 4 == 0 ? 0.0 : (k % 4 == 1 ? 0.01 : (k % 4 == 2 ? 0.05 : 0.4));
+    std::bernoulli_distribution occ(p), column(0.03);
+    for (auto& g : grid) g = occ(rng);
+    for (int y = 0; y < size.y(); ++y)
+      for (int x = 0; x < size.x(); ++x)
+        if (column(rng)) {
+          const int z0 = int(rng() % 5), z1 = z0 + 3 + int(rng() % 6);
+          for (int z = z0; z < std::min(z1, size.z()); ++z)
+            grid[x + size.x() * (y + size.y() * z)] = 1;
+        }
+    expectExact(&edt, grid, size, ("sequence " + std::to_string(k)).c_str());
+  }
+}
+
+TEST(SignedEdt, GivenColumnsOf255OrMoreVoxelsWhenTransformedThenWideColumnPathIsExact) {
+  // GIVEN a window taller than the one-byte column distances allow
+  const Eigen::Vector3i size(3, 4, 300);
+  std::vector<std::uint8_t> grid(size.prod(), 0);
+  grid[1 + 3 * (2 + 4 * 3)] = 1;  // z = 3: the farthest voxel is 296 layers up
+  grid[0 + 3 * (0 + 4 * 290)] = 1;
+  SignedEdt edt(size);
+  expectExact(&edt, grid, size, "tall");
 }
 
 struct ErrorStats {

@@ -27,6 +27,9 @@ void validateConfig(const LocalMapper::Config& c) {
   if (c.size_x_voxels < 2 || c.size_y_voxels < 2 || c.size_z_voxels < 2) {
     fail("size_x_voxels", "every window dimension must be >= 2 voxels");
   }
+  if (c.size_x_voxels > 2048 || c.size_y_voxels > 2048 || c.size_z_voxels > 2048) {
+    fail("size_x_voxels", "every window dimension must be <= 2048 voxels (exact EDT)");
+  }
   const std::size_t n = static_cast<std::size_t>(c.size_x_voxels) * c.size_y_voxels *
                         static_cast<std::size_t>(c.size_z_voxels);
   if (n > kLocalEsdfCapacityFloats) {
@@ -362,6 +365,7 @@ void LocalMapper::castRay(const Eigen::Vector3f& from_g, const Eigen::Vector3f& 
   int next_check = *shell;
   std::uint8_t* occupied = occupied_.data();
   const float threshold = threshold_;
+  const bool unknown_occupied = unknown_occupied_;
   while (true) {
     if (steps == next_check) {
       if (ray_start[i] == start_stamp) {
@@ -380,9 +384,16 @@ void LocalMapper::castRay(const Eigen::Vector3f& from_g, const Eigen::Vector3f& 
       already_cleared = 0;
       stamp[i] = miss_stamp;
       const float l = log_odds[i];
-      const float updated = std::max((l == kUnknown ? 0.0f : l) + miss, lo_min);
+      const bool known = l != kUnknown;
+      const float updated = std::max((known ? l : 0.0f) + miss, lo_min);
       log_odds[i] = updated;
-      occupied[i] = static_cast<std::uint8_t>(updated > threshold);
+      // The ESDF byte is written only when it changes (its old value follows from l): most misses
+      // keep a free voxel free, and skipping the store saves a cache-line fetch of occupied_.
+      const bool was_occupied = known ? l > threshold : unknown_occupied;
+      const bool now_occupied = updated > threshold;
+      if (now_occupied != was_occupied) {
+        occupied[i] = static_cast<std::uint8_t>(now_occupied);
+      }
       ++visits;
     }
     if (steps-- == 0) {
@@ -536,9 +547,18 @@ int LocalMapper::commitVoxel(std::size_t i) {
 }
 
 void LocalMapper::syncGlobal(int max_writes, int max_voxels) {
+  // The test of commitVoxel() inline (no call for the voxels whose state is committed already,
+  // i.e. almost all of them); same voxels, same order, same work count.
   int work = 0;
+  const float* log_odds = log_odds_.data();
+  const std::uint8_t* committed = committed_.data();
+  const float threshold = threshold_;
   for (int k = 0; k < max_voxels && work < max_writes; ++k) {
-    work += commitVoxel(sweep_cursor_);
+    const std::size_t i = sweep_cursor_;
+    const float l = log_odds[i];
+    if (l != kUnknown && (l > threshold ? kCommittedOccupied : kCommittedFree) != committed[i]) {
+      work += commitVoxel(i);
+    }
     if (++sweep_cursor_ >= n_) {
       sweep_cursor_ = 0;
     }

@@ -2,161 +2,344 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
 
 namespace trustfly::perception {
+
+namespace {
+
+using Parabola = SignedEdt::Parabola;
+
+// Squared distances are exact integers in float (< 2^24) and the envelope's products fit int64
+// for windows up to this many voxels along an axis.
+constexpr int kMaxDimension = 2048;
+
+// ceil(a / b) for b > 0 (integer division truncates towards zero).
+inline int ceilDiv(int a, int b) { return a >= 0 ? (a + b - 1) / b : -((-a) / b); }
+
+// Felzenszwalb-Huttenlocher lower envelope of the parabolas (q - p)^2 + f[p], in exact integer
+// arithmetic and division-free: the top parabola k is popped when the new one q meets parabola
+// k - 1 no later than k does (s(k-1, q) <= s(k-1, k), cross-multiplied; equivalent to FH's
+// s(k, q) <= z[k]). The intersections of the parabolas left on the hull strictly increase.
+inline void pushParabola(Parabola* hull, int* top, std::int32_t q, std::int32_t g) {
+  const std::int32_t h = g + q * q;
+  int k = *top;
+  while (k > 0 && static_cast<std::int64_t>(h - hull[k - 1].h) * (hull[k].v - hull[k - 1].v) <=
+                      static_cast<std::int64_t>(hull[k].h - hull[k - 1].h) * (q - hull[k - 1].v)) {
+    --k;
+  }
+  hull[++k] = Parabola{q, h, g};
+  *top = k;
+}
+
+// Hull of the finite entries of f[0], f[stride], ..., f[(n - 1) * stride] (kInfinity entries are
+// not parabolas). Returns the number of hull parabolas.
+inline int buildHull(const float* f, std::ptrdiff_t stride, int n, Parabola* hull) {
+  int top = -1;
+  for (int q = 0; q < n; ++q) {
+    const float fq = f[q * stride];
+    if (fq < SignedEdt::kInfinity) {
+      pushParabola(hull, &top, q, static_cast<std::int32_t>(fq));
+    }
+  }
+  return top + 1;
+}
+
+// d[q * stride] = lower envelope at q, q in [0, n), for a hull of m >= 1 parabolas. With few hull
+// parabolas: parabola j is the lowest on [ceil(s(j-1, j)), ceil(s(j, j+1))) with s(j, j+1) =
+// (h[j+1] - h[j]) / (2 (v[j+1] - v[j])), so one division per hull parabola replaces a test per
+// output and each segment is a branch-free loop (vectorised for unit stride); (q - v)^2 + g is an
+// exact integer below 2^24, so float arithmetic gives the same value as integer arithmetic.
+template <bool kUnitStride>
+inline void evalHull(const Parabola* hull, int m, int n, float* d, std::ptrdiff_t stride) {
+  if (4 * m > n) {
+    // Many short segments (the dense rows: nearly every site stays on the hull): advance to the
+    // next parabola while it is no higher at q, h[j+1] - h[j] <= 2 q (v[j+1] - v[j]).
+    int j = 0;
+    for (int q = 0; q < n; ++q) {
+      while (j + 1 < m && hull[j + 1].h - hull[j].h <= 2 * q * (hull[j + 1].v - hull[j].v)) {
+        ++j;
+      }
+      const std::int32_t t = q - hull[j].v;
+      d[q * stride] = static_cast<float>(t * t + hull[j].g);
+    }
+    return;
+  }
+  int q = 0;
+  for (int j = 0; j < m && q < n; ++j) {
+    int end = n;
+    if (j + 1 < m) {
+      end = std::min(n, ceilDiv(hull[j + 1].h - hull[j].h, 2 * (hull[j + 1].v - hull[j].v)));
+    }
+    const float v = static_cast<float>(hull[j].v);
+    const float g = static_cast<float>(hull[j].g);
+    if constexpr (kUnitStride) {
+      for (int p = q; p < end; ++p) {
+        const float t = static_cast<float>(p) - v;
+        d[p] = t * t + g;
+      }
+    } else {
+      for (int p = q; p < end; ++p) {
+        const float t = static_cast<float>(p) - v;
+        d[p * stride] = t * t + g;
+      }
+    }
+    q = std::max(q, end);
+  }
+}
+
+}  // namespace
 
 SignedEdt::SignedEdt(const Eigen::Vector3i& size) { resize(size); }
 
 void SignedEdt::resize(const Eigen::Vector3i& size) {
   size_ = size.cwiseMax(1);
+  if (size_.maxCoeff() > kMaxDimension) {
+    throw std::invalid_argument(
+        "SignedEdt: every dimension must be <= " + std::to_string(kMaxDimension) + " voxels");
+  }
   n_ = static_cast<std::size_t>(size_.x()) * size_.y() * size_.z();
   out_sq_.assign(n_, kInfinity);
   in_sq_.assign(n_, kInfinity);
+  const std::size_t sxy = static_cast<std::size_t>(size_.x()) * size_.y();
+  if (size_.z() < 255) {
+    column_u8_.assign(n_, 0u);
+    column_u32_.clear();
+  } else {
+    column_u8_.clear();
+    column_u32_.assign(n_, 0u);
+  }
+  sites_.assign(sxy, 0);
+  site_begin_.assign(static_cast<std::size_t>(size_.x()) + 1, 0);
+  x_sites_.assign(static_cast<std::size_t>(size_.x()), 0);
+  x_site_count_ = 0;
   const int longest = size_.maxCoeff();
   row_occupied_.assign(static_cast<std::size_t>(size_.y()) * size_.z(), 0u);
   column_occupied_.assign(static_cast<std::size_t>(size_.x()) * size_.z(), 0u);
-  block_.assign(static_cast<std::size_t>(kBlock) * longest, 0.0f);
-  hull_v_.assign(longest, 0);
-  hull_h_.assign(longest, 0);
-  hull_g_.assign(longest, 0);
+  block_.assign(static_cast<std::size_t>(longest), 0.0f);
+  hull_.assign(static_cast<std::size_t>(longest), Parabola{0, 0, 0});
+  inside_ran_ = true;
+  in_sq_valid_ = true;
 }
 
-namespace {
-
-// True when the line is all kInfinity or all zero (each is its own transform). Exits at the first
-// entry that decides it: lines that need the envelope are found after one or two entries.
-bool isConstantLine(const float* line, int n) {
-  const float first = line[0];
-  if (first != 0.0f && first < SignedEdt::kInfinity) {
-    return false;
-  }
-  for (int q = 1; q < n; ++q) {
-    if (line[q] != first) {
-      return false;
+const std::vector<float>& SignedEdt::squaredDistanceToFree() const {
+  if (!in_sq_valid_) {
+    // The inside transform was skipped because every occupied voxel (out_sq_ == 0) has a free
+    // face neighbour: its squared distance to free space is exactly 1.
+    for (std::size_t i = 0; i < n_; ++i) {
+      in_sq_[i] = out_sq_[i] == 0.0f ? 1.0f : 0.0f;
     }
+    in_sq_valid_ = true;
   }
-  return true;
+  return in_sq_;
 }
 
-}  // namespace
+template <typename ColumnT>
+const ColumnT* SignedEdt::columnDistances() const {
+  if constexpr (std::is_same_v<ColumnT, std::uint8_t>) {
+    return column_u8_.data();
+  } else {
+    return column_u32_.data();
+  }
+}
 
-void SignedEdt::passZBinary(const std::uint8_t* occupied) {
-  // First axis (z): the exact 1-D binary distance by a forward and a backward sweep over whole
-  // xy slices, so every step is a contiguous, vectorisable loop (no strided line gathers).
+template <typename ColumnT>
+void SignedEdt::passZColumns(const std::uint8_t* occupied) {
+  // First axis (z): the exact 1-D distance to the nearest occupied voxel of the column, by a
+  // forward and a backward sweep over whole xy slices in small integers (one byte per voxel for
+  // the default 32-layer window): contiguous, vectorised loops over a quarter of the memory of a
+  // float sweep. kNone (no occupied voxel in the column) saturates.
+  constexpr ColumnT kNone = std::numeric_limits<ColumnT>::max();
+  ColumnT* d = const_cast<ColumnT*>(columnDistances<ColumnT>());
   const std::size_t sxy = static_cast<std::size_t>(size_.x()) * size_.y();
   const int sz = size_.z();
-  float* out = out_sq_.data();
+  for (std::size_t i = 0; i < sxy; ++i) {
+    d[i] = occupied[i] != 0 ? ColumnT{0} : kNone;
+  }
+  for (int z = 1; z < sz; ++z) {
+    const std::uint8_t* occ = occupied + z * sxy;
+    ColumnT* cur = d + z * sxy;
+    const ColumnT* prev = cur - sxy;
+    for (std::size_t i = 0; i < sxy; ++i) {
+      const ColumnT p = prev[i];
+      cur[i] = occ[i] != 0 ? ColumnT{0} : static_cast<ColumnT>(p + (p != kNone ? 1 : 0));
+    }
+  }
+  for (int z = sz - 2; z >= 0; --z) {
+    ColumnT* cur = d + z * sxy;
+    const ColumnT* next = cur + sxy;
+    for (std::size_t i = 0; i < sxy; ++i) {
+      const ColumnT nx = next[i];
+      cur[i] = std::min(cur[i], static_cast<ColumnT>(nx + (nx != kNone ? 1 : 0)));
+    }
+  }
+  // The top layer of the forward sweep is finite exactly in the columns holding an occupied
+  // voxel. Per x, the y of those columns are the only finite sites of the y lines (the same for
+  // every z); the x holding at least one are the only finite sites of the x rows after the y pass.
+  const ColumnT* top = d + static_cast<std::size_t>(sz - 1) * sxy;
+  const int sx = size_.x();
+  const int sy = size_.y();
+  std::int32_t count = 0;
+  std::int32_t x_count = 0;
+  for (int x = 0; x < sx; ++x) {
+    site_begin_[x] = count;
+    for (int y = 0; y < sy; ++y) {
+      sites_[count] = y;
+      count += top[static_cast<std::size_t>(y) * sx + x] != kNone ? 1 : 0;
+    }
+    x_sites_[x_count] = x;
+    x_count += count > site_begin_[x] ? 1 : 0;
+  }
+  site_begin_[sx] = count;
+  x_site_count_ = x_count;
+}
+
+template <typename ColumnT>
+void SignedEdt::passYSites() {
+  // y lines (stride size_x): the envelope over the sites of the line only (columns with an
+  // occupied voxel; every other entry is infinite), written along the line. Lines without a site
+  // are neither read nor written: the x pass only reads the x that have sites.
+  const ColumnT* d = columnDistances<ColumnT>();
+  const int sx = size_.x();
+  const int sy = size_.y();
+  const int sz = size_.z();
+  const std::size_t sxy = static_cast<std::size_t>(sx) * sy;
+  Parabola* hull = hull_.data();
+  for (int z = 0; z < sz; ++z) {
+    const std::size_t layer = static_cast<std::size_t>(z) * sxy;
+    for (std::int32_t k = 0; k < x_site_count_; ++k) {
+      const std::int32_t x = x_sites_[k];
+      const ColumnT* col = d + layer + x;
+      int top = -1;
+      for (std::int32_t s = site_begin_[x]; s < site_begin_[x + 1]; ++s) {
+        const std::int32_t q = sites_[s];
+        const std::int32_t dz = col[static_cast<std::size_t>(q) * sx];
+        pushParabola(hull, &top, q, dz * dz);
+      }
+      evalHull<false>(hull, top + 1, sy, out_sq_.data() + layer + x, sx);
+    }
+  }
+}
+
+void SignedEdt::passXDense() {
+  // x rows (contiguous), in place: the envelope over the x that have sites (all finite after the
+  // y pass; no infinity test per entry).
+  const int sx = size_.x();
+  const std::size_t rows = static_cast<std::size_t>(size_.y()) * size_.z();
+  const std::int32_t* xs = x_sites_.data();
+  const std::int32_t count = x_site_count_;
+  Parabola* hull = hull_.data();
+  for (std::size_t r = 0; r < rows; ++r) {
+    float* row = out_sq_.data() + r * sx;
+    // pushParabola with the top two hull parabolas kept in registers: nearly every site stays on
+    // the hull here, so the common push reads nothing back from the hull array.
+    std::int32_t tv = xs[0];
+    std::int32_t tg = static_cast<std::int32_t>(row[tv]);
+    std::int32_t th = tg + tv * tv;
+    hull[0] = Parabola{tv, th, tg};
+    std::int32_t bv = 0;
+    std::int32_t bh = 0;
+    int top = 0;
+    for (std::int32_t k = 1; k < count; ++k) {
+      const std::int32_t q = xs[k];
+      const std::int32_t g = static_cast<std::int32_t>(row[q]);
+      const std::int32_t h = g + q * q;
+      while (top > 0 && static_cast<std::int64_t>(h - bh) * (tv - bv) <=
+                            static_cast<std::int64_t>(th - bh) * (q - bv)) {
+        --top;
+        tv = bv;
+        th = bh;
+        if (top > 0) {
+          bv = hull[top - 1].v;
+          bh = hull[top - 1].h;
+        }
+      }
+      bv = tv;
+      bh = th;
+      tv = q;
+      th = h;
+      hull[++top] = Parabola{q, h, g};
+    }
+    evalHull<true>(hull, top + 1, sx, row, 1);
+  }
+}
+
+bool SignedEdt::hasInteriorVoxel(const std::uint8_t* occupied) const {
+  // An occupied voxel is interior when none of its face neighbours inside the window is free
+  // (a missing neighbour counts as occupied: there is no free voxel there). Otherwise its
+  // distance to free space is exactly 1 voxel. Only the columns holding an occupied voxel
+  // (the site lists of the z pass) are visited.
+  const int sx = size_.x();
+  const int sy = size_.y();
+  const int sz = size_.z();
+  const std::ptrdiff_t sxy = static_cast<std::ptrdiff_t>(sx) * sy;
+  for (int x = 0; x < sx; ++x) {
+    for (std::int32_t s = site_begin_[x]; s < site_begin_[x + 1]; ++s) {
+      const int y = sites_[s];
+      const std::uint8_t* column = occupied + static_cast<std::ptrdiff_t>(y) * sx + x;
+      for (int z = 0; z < sz; ++z) {
+        const std::uint8_t* v = column + z * sxy;
+        if (*v == 0) {
+          continue;
+        }
+        const bool free_neighbour = (x > 0 && v[-1] == 0) || (x + 1 < sx && v[1] == 0) ||
+                                    (y > 0 && v[-sx] == 0) || (y + 1 < sy && v[sx] == 0) ||
+                                    (z > 0 && v[-sxy] == 0) || (z + 1 < sz && v[sxy] == 0);
+        if (!free_neighbour) {
+          return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
+void SignedEdt::passZInside(const std::uint8_t* occupied) {
+  // Inside transform, first axis (z), in float: binary two-sweep over whole xy slices.
+  const std::size_t sxy = static_cast<std::size_t>(size_.x()) * size_.y();
+  const int sz = size_.z();
   float* in = in_sq_.data();
   for (std::size_t i = 0; i < sxy; ++i) {
-    out[i] = occupied[i] ? 0.0f : kInfinity;
     in[i] = occupied[i] ? kInfinity : 0.0f;
   }
   for (int z = 1; z < sz; ++z) {
     const std::uint8_t* occ = occupied + z * sxy;
-    float* o = out + z * sxy;
     float* n = in + z * sxy;
-    const float* op = o - sxy;
     const float* np = n - sxy;
     for (std::size_t i = 0; i < sxy; ++i) {
-      o[i] = occ[i] ? 0.0f : op[i] + 1.0f;  // kInfinity + 1 == kInfinity in float
-      n[i] = occ[i] ? np[i] + 1.0f : 0.0f;
+      n[i] = occ[i] ? np[i] + 1.0f : 0.0f;  // kInfinity + 1 == kInfinity in float
     }
   }
   // Backward sweep; layer z + 1 is final once layer z has read it, so square it right away
   // (kInfinity^2 overflows to inf and is brought back to kInfinity).
-  auto square = [](float* layer_out, float* layer_in, std::size_t count) {
+  auto square = [](float* layer, std::size_t count) {
     for (std::size_t i = 0; i < count; ++i) {
-      layer_out[i] = std::min(layer_out[i] * layer_out[i], kInfinity);
-      layer_in[i] = std::min(layer_in[i] * layer_in[i], kInfinity);
+      layer[i] = std::min(layer[i] * layer[i], kInfinity);
     }
   };
   for (int z = sz - 2; z >= 0; --z) {
-    float* o = out + z * sxy;
     float* n = in + z * sxy;
-    float* on = o + sxy;
     float* nn = n + sxy;
     for (std::size_t i = 0; i < sxy; ++i) {
-      o[i] = std::min(o[i], on[i] + 1.0f);
       n[i] = std::min(n[i], nn[i] + 1.0f);
     }
-    square(on, nn, sxy);
+    square(nn, sxy);
   }
-  square(out, in, sxy);
+  square(in, sxy);
 }
 
-void SignedEdt::passContiguous(std::vector<float>* grid, bool inside) {
-  // x lines are contiguous: transform each in place.
-  const int sx = size_.x();
-  const std::size_t lines = static_cast<std::size_t>(size_.y()) * size_.z();
-  for (std::size_t l = 0; l < lines; ++l) {
-    if (inside && row_occupied_[l] == 0) {
-      continue;  // no occupied voxel: the inside line is all zero, its own transform
-    }
-    float* line = grid->data() + l * sx;
-    if (isConstantLine(line, sx)) {
-      continue;  // constant-infinite and all-zero lines are their own transform
-    }
-    if (inside) {
-      envelopeRuns(line, sx, line);
-    } else {
-      envelope1d(line, sx, line);
-    }
-  }
-}
-
-void SignedEdt::envelope1d(const float* f, int n, float* d) {
-  // Felzenszwalb-Huttenlocher lower envelope of the parabolas (q - p)^2 + f[p]; sites with an
-  // infinite f are not parabolas and are skipped. Every finite f is an integer (a sum of squared
-  // voxel offsets), so the envelope runs in exact integer arithmetic and division-free: the top
-  // parabola k is popped when the new one q meets parabola k - 1 no later than k does
-  // (s(k-1, q) <= s(k-1, k), cross-multiplied), and the evaluation advances to the next hull
-  // parabola while it is no higher at q. No breakpoint array, no division on the dependency chain
-  // of the pops. The hull holds apex v, offset h = f[v] + v^2 and f[v]; f is read completely before
-  // d is written, so d may alias f (the passes transform in place).
-  std::int64_t* v = hull_v_.data();
-  std::int64_t* h = hull_h_.data();
-  std::int64_t* g = hull_g_.data();
-  int k = -1;
-  for (int q = 0; q < n; ++q) {
-    const float fq = f[q];
-    if (fq >= kInfinity) {
-      continue;
-    }
-    const std::int64_t qi = q;
-    const std::int64_t gq = static_cast<std::int64_t>(fq);
-    const std::int64_t hq = gq + qi * qi;
-    while (k > 0 && (hq - h[k - 1]) * (v[k] - v[k - 1]) <= (h[k] - h[k - 1]) * (qi - v[k - 1])) {
-      --k;
-    }
-    ++k;
-    v[k] = qi;
-    h[k] = hq;
-    g[k] = gq;
-  }
-  if (k < 0) {
-    std::fill(d, d + n, kInfinity);
-    return;
-  }
-  int j = 0;
-  for (int q = 0; q < n; ++q) {
-    const std::int64_t qi = q;
-    // Parabola j + 1 is no higher at q: h[j+1] - h[j] <= 2 q (v[j+1] - v[j]).
-    while (j < k && h[j + 1] - h[j] <= 2 * qi * (v[j + 1] - v[j])) {
-      ++j;
-    }
-    const std::int64_t dq = qi - v[j];
-    d[q] = static_cast<float>(dq * dq + g[j]);
-  }
-}
-
-void SignedEdt::envelopeRuns(const float* f, int n, float* d) {
+void SignedEdt::envelopeRuns(float* f, int n) {
   // Inside transform: free voxels are zero-valued sites, so the value inside a run of positive
   // entries [a, b] only depends on sites in [a - 1, b + 1] (any farther site is dominated by the
-  // zero at a - 1 or b + 1). Cost follows the obstacle volume, not the window.
+  // zero at a - 1 or b + 1). Cost follows the obstacle volume, not the window. In place: the
+  // bounding zeros stay zero.
+  Parabola* hull = hull_.data();
   int q = 0;
   while (q < n) {
     if (f[q] == 0.0f) {
-      d[q] = 0.0f;
       ++q;
       continue;
     }
@@ -166,67 +349,44 @@ void SignedEdt::envelopeRuns(const float* f, int n, float* d) {
     }
     const int lo = a > 0 ? a - 1 : 0;
     const int hi = q < n ? q + 1 : n;  // exclusive
-    envelope1d(f + lo, hi - lo, d + lo);
+    const int m = buildHull(f + lo, 1, hi - lo, hull);
+    if (m > 0) {
+      evalHull<true>(hull, m, hi - lo, f + lo, 1);
+    }
   }
 }
 
-void SignedEdt::passStrided(std::vector<float>* grid, int length, std::size_t stride,
-                            int outer_count, std::size_t outer_stride, int inner_count,
-                            bool inside) {
-  // Lines along a strided axis, kBlock neighbouring lines at a time: the block is gathered and
-  // scattered one contiguous row segment (one cache line) per position instead of one float per
-  // line, and transformed from an L1-resident buffer.
-  float* g = grid->data();
+void SignedEdt::passContiguousInside() {
+  const int sx = size_.x();
+  const std::size_t lines = static_cast<std::size_t>(size_.y()) * size_.z();
+  for (std::size_t l = 0; l < lines; ++l) {
+    if (row_occupied_[l] != 0) {
+      envelopeRuns(in_sq_.data() + l * sx, sx);
+    }
+  }
+}
+
+void SignedEdt::passStridedInside() {
+  // y lines that hold an occupied voxel: gathered, transformed over their occupied runs,
+  // scattered.
+  const int sx = size_.x();
+  const int sy = size_.y();
+  const int sz = size_.z();
+  const std::size_t sxy = static_cast<std::size_t>(sx) * sy;
   float* block = block_.data();
-  for (int o = 0; o < outer_count; ++o) {
-    for (int i0 = 0; i0 < inner_count; i0 += kBlock) {
-      const int width = std::min(kBlock, inner_count - i0);
-      if (inside) {
-        // Inside values are non-zero only at occupied voxels, so only the lines holding one are
-        // transformed (known from the occupancy, without gathering the block): each is gathered,
-        // transformed over its occupied runs and scattered on its own.
-        const std::uint8_t* cols =
-            column_occupied_.data() + static_cast<std::size_t>(o) * inner_count + i0;
-        for (int b = 0; b < width; ++b) {
-          if (cols[b] == 0) {
-            continue;
-          }
-          float* column =
-              g + static_cast<std::size_t>(o) * outer_stride + static_cast<std::size_t>(i0 + b);
-          for (int q = 0; q < length; ++q) {
-            block[q] = column[static_cast<std::size_t>(q) * stride];
-          }
-          envelopeRuns(block, length, block);
-          for (int q = 0; q < length; ++q) {
-            column[static_cast<std::size_t>(q) * stride] = block[q];
-          }
-        }
+  for (int z = 0; z < sz; ++z) {
+    const std::uint8_t* cols = column_occupied_.data() + static_cast<std::size_t>(z) * sx;
+    for (int x = 0; x < sx; ++x) {
+      if (cols[x] == 0) {
         continue;
       }
-      float* base = g + static_cast<std::size_t>(o) * outer_stride + static_cast<std::size_t>(i0);
-      for (int q = 0; q < length; ++q) {
-        const float* row = base + static_cast<std::size_t>(q) * stride;
-        for (int b = 0; b < width; ++b) {
-          block[b * length + q] = row[b];
-        }
+      float* column = in_sq_.data() + static_cast<std::size_t>(z) * sxy + x;
+      for (int q = 0; q < sy; ++q) {
+        block[q] = column[static_cast<std::size_t>(q) * sx];
       }
-      bool changed = false;
-      for (int b = 0; b < width; ++b) {
-        float* line = block + b * length;
-        if (isConstantLine(line, length)) {
-          continue;  // constant-infinite and all-zero lines are their own transform
-        }
-        envelope1d(line, length, line);
-        changed = true;
-      }
-      if (!changed) {
-        continue;
-      }
-      for (int q = 0; q < length; ++q) {
-        float* row = base + static_cast<std::size_t>(q) * stride;
-        for (int b = 0; b < width; ++b) {
-          row[b] = block[b * length + q];
-        }
+      envelopeRuns(block, sy);
+      for (int q = 0; q < sy; ++q) {
+        column[static_cast<std::size_t>(q) * sx] = block[q];
       }
     }
   }
@@ -238,30 +398,49 @@ void SignedEdt::compute(const std::uint8_t* occupied, double resolution_m, float
   const int sy = size_.y();
   const int sz = size_.z();
   const std::size_t sxy = static_cast<std::size_t>(sx) * sy;
-  // Pass order z (binary, slice-vectorised), x (contiguous lines), y (strided lines): the one
-  // strided pass has the short 512-byte stride.
-  // Which x rows (y, z) and which (x, z) lines along y hold an occupied voxel: the inside
-  // transform skips the rest (vectorised OR over the occupancy bytes, 1/4 of a float sweep).
-  for (int z = 0; z < sz; ++z) {
-    std::uint8_t* cols = column_occupied_.data() + static_cast<std::size_t>(z) * sx;
-    std::fill(cols, cols + sx, std::uint8_t{0});
-    for (int y = 0; y < sy; ++y) {
-      const std::uint8_t* row =
-          occupied + static_cast<std::size_t>(z) * sxy + static_cast<std::size_t>(y) * sx;
-      std::uint8_t any = 0;
-      for (int x = 0; x < sx; ++x) {
-        cols[x] |= row[x];
-        any |= row[x];
-      }
-      row_occupied_[static_cast<std::size_t>(y) + static_cast<std::size_t>(sy) * z] = any;
-    }
+
+  // Outside transform (distance to the nearest occupied voxel): z columns in small integers, y
+  // lines over their sites only (the strided pass is the sparse one), x rows dense and contiguous
+  // (vectorised fill).
+  if (!column_u8_.empty()) {
+    passZColumns<std::uint8_t>(occupied);
+  } else {
+    passZColumns<std::uint32_t>(occupied);
   }
-  passZBinary(occupied);
-  passContiguous(&out_sq_, false);
-  passContiguous(&in_sq_, true);
-  // y pass: lines along y for every (x, z); x innermost keeps neighbouring lines in cache.
-  passStrided(&out_sq_, sy, sx, sz, sxy, sx, false);
-  passStrided(&in_sq_, sy, sx, sz, sxy, sx, true);
+  if (x_site_count_ == 0) {
+    std::fill(out_sq_.begin(), out_sq_.end(), kInfinity);  // no occupied voxel at all
+  } else {
+    if (!column_u8_.empty()) {
+      passYSites<std::uint8_t>();
+    } else {
+      passYSites<std::uint32_t>();
+    }
+    passXDense();
+  }
+
+  // Inside transform (distance to the nearest free voxel), only if some occupied voxel has no
+  // free face neighbour; then only over the x rows and y lines holding an occupied voxel.
+  inside_ran_ = hasInteriorVoxel(occupied);
+  in_sq_valid_ = inside_ran_;
+  if (inside_ran_) {
+    for (int z = 0; z < sz; ++z) {
+      std::uint8_t* cols = column_occupied_.data() + static_cast<std::size_t>(z) * sx;
+      std::fill(cols, cols + sx, std::uint8_t{0});
+      for (int y = 0; y < sy; ++y) {
+        const std::uint8_t* row =
+            occupied + static_cast<std::size_t>(z) * sxy + static_cast<std::size_t>(y) * sx;
+        std::uint8_t any = 0;
+        for (int x = 0; x < sx; ++x) {
+          cols[x] |= row[x];
+          any |= row[x];
+        }
+        row_occupied_[static_cast<std::size_t>(y) + static_cast<std::size_t>(sy) * z] = any;
+      }
+    }
+    passZInside(occupied);
+    passContiguousInside();
+    passStridedInside();
+  }
 
   // Branch-free combination (vectorises; the library is built with -fno-math-errno):
   // kInfinity maps beyond max_d and is clamped.
@@ -271,14 +450,22 @@ void SignedEdt::compute(const std::uint8_t* occupied, double resolution_m, float
     const float bound = layer_bound_m != nullptr ? layer_bound_m[z] : max_d;
     const float upper = std::min(max_d, bound);
     const std::size_t begin = static_cast<std::size_t>(z) * sxy;
-    const std::uint8_t* occ = occupied + begin;
     const float* so = out_sq_.data() + begin;
-    const float* si = in_sq_.data() + begin;
     float* o = out_m + begin;
+    if (!inside_ran_) {
+      // Every occupied voxel is on the boundary layer: its value -(1 - 1) * res is 0, which is
+      // also sqrt(0) * res of the outside transform there. Values are >= 0, so no lower clamp.
+      for (std::size_t i = 0; i < sxy; ++i) {
+        o[i] = std::min(std::sqrt(so[i]) * res, upper);
+      }
+      continue;
+    }
+    const std::uint8_t* occ = occupied + begin;
+    const float* si = in_sq_.data() + begin;
     for (std::size_t i = 0; i < sxy; ++i) {
       const float outside = std::sqrt(so[i]) * res;
       const float inside = (1.0f - std::sqrt(si[i])) * res;
-      const float occupied_f = static_cast<float>(occ[i]);  // float compare: vectorises
+      const float occupied_f = static_cast<float>(occ[i] != 0);  // float compare: vectorises
       const float value = occupied_f > 0.5f ? inside : outside;
       o[i] = std::min(std::max(value, -max_d), upper);
     }

@@ -1,9 +1,10 @@
 // Exact signed Euclidean distance transform of a binary voxel grid in linear time:
 // Felzenszwalb & Huttenlocher, "Distance Transforms of Sampled Functions" (ToC 2012), applied as
 // three separable passes (z: two linear sweeps of the binary columns, done slice-wise; x and y:
-// lower envelope of parabolas). Two transforms run side by side: to the nearest occupied voxel (for
-// free voxels) and to the nearest free voxel (for occupied voxels); the inside one skips every line
-// without an occupied voxel, so its cost follows the obstacle volume.
+// lower envelope of parabolas). Two transforms: to the nearest occupied voxel (for free voxels)
+// and to the nearest free voxel (for occupied voxels). The second one is only run when some
+// occupied voxel has no free face neighbour (otherwise every occupied voxel is at distance 1 from
+// free space, exactly), and then only over the lines holding an occupied voxel.
 //
 // Voxel convention (documented in services/perception/README.md): an occupied voxel is one that
 // contains obstacle matter (a sensor return fell inside it), so the surface passes within half a
@@ -42,32 +43,56 @@ class SignedEdt {
   // Squared distances in voxel units from the last compute() (for tests): to the nearest occupied
   // voxel and to the nearest free voxel; kInfinity when none exists.
   const std::vector<float>& squaredDistanceToOccupied() const { return out_sq_; }
-  const std::vector<float>& squaredDistanceToFree() const { return in_sq_; }
+  const std::vector<float>& squaredDistanceToFree() const;
+  // Whether the last compute() needed the inside transform (an occupied voxel without a free
+  // face neighbour in the window); false means every occupied voxel was at distance 1.
+  bool lastComputeRanInside() const { return inside_ran_; }
   static constexpr float kInfinity = 1e20f;
 
+  // One parabola of a lower envelope: apex v, f[v] + v^2 and f[v] (exact integers).
+  struct Parabola {
+    std::int32_t v;
+    std::int32_t h;
+    std::int32_t g;
+  };
+
  private:
-  void passZBinary(const std::uint8_t* occupied);
-  void passContiguous(std::vector<float>* grid, bool inside);
-  // FH along the axis with the given stride over every line; `inside` selects the run-limited
-  // envelope of the inside transform.
-  void passStrided(std::vector<float>* grid, int length, std::size_t stride, int outer_count,
-                   std::size_t outer_stride, int inner_count, bool inside);
-  static constexpr int kBlock = 16;  // neighbouring lines gathered together (one cache line)
-  // 1-D lower envelope of parabolas (exact integer arithmetic); d may alias f.
-  void envelope1d(const float* f, int n, float* d);
-  // envelope1d restricted to the runs of non-zero entries (inside transform).
-  void envelopeRuns(const float* f, int n, float* d);
+  // Outside transform. z: the 1-D distance per column as small integers (ColumnT: uint8_t when the
+  // column is shorter than 255 voxels), 255 / max = no occupied voxel in the column.
+  template <typename ColumnT>
+  void passZColumns(const std::uint8_t* occupied);
+  template <typename ColumnT>
+  const ColumnT* columnDistances() const;
+  // y: per line, the envelope over the columns that hold an occupied voxel (the only finite
+  // sites), written along the strided line.
+  template <typename ColumnT>
+  void passYSites();
+  // x: dense envelope along the contiguous rows, in place.
+  void passXDense();
+  // Inside transform (only when needed).
+  bool hasInteriorVoxel(const std::uint8_t* occupied) const;
+  void passZInside(const std::uint8_t* occupied);
+  void passContiguousInside();
+  void passStridedInside();
+  // envelope1d restricted to the runs of non-zero entries (inside transform); in place.
+  void envelopeRuns(float* f, int n);
 
   Eigen::Vector3i size_{1, 1, 1};
   std::size_t n_{1};
   std::vector<float> out_sq_;
-  std::vector<float> in_sq_;
+  mutable std::vector<float> in_sq_;
+  bool inside_ran_{true};
+  mutable bool in_sq_valid_{true};
+  std::vector<std::uint8_t> column_u8_;    // z-pass distance per voxel (columns < 255 voxels)
+  std::vector<std::uint32_t> column_u32_;  // the same for taller columns
+  std::vector<std::int32_t> sites_;        // per x: y of the columns holding an occupied voxel
+  std::vector<std::int32_t> site_begin_;   // per x: offset into sites_ (size_x + 1 entries)
+  std::vector<std::int32_t> x_sites_;      // the x with at least one such column
+  std::int32_t x_site_count_{0};
   std::vector<std::uint8_t> row_occupied_;     // per x row (y, z): any occupied voxel
   std::vector<std::uint8_t> column_occupied_;  // per (x, z): any occupied voxel along y
   std::vector<float> block_;
-  std::vector<std::int64_t> hull_v_;  // apex
-  std::vector<std::int64_t> hull_h_;  // f[apex] + apex^2
-  std::vector<std::int64_t> hull_g_;  // f[apex]
+  std::vector<Parabola> hull_;
 };
 
 }  // namespace trustfly::perception
