@@ -1,22 +1,45 @@
 // Forward trust prediction, as the planner runs it every cycle: 200 candidate paths of 40
 // samples (2 s at Δt = 0.05 s) through a dense forest window, each costing 40 x (1 + N = 21)
-// distance-field queries. The field is a local ESDF-like grid (12.8 x 12.8 x 3.2 m at 0.1 m,
-// trilinear interpolation) filled with exact distances to 30 random trees.
+// distance-field queries. The field is a local ESDF grid (12.8 x 12.8 x 3.2 m at 0.1 m,
+// trilinear interpolation) filled with exact distances to 30 random trees, read through an
+// EsdfView exactly as the planner's TrustModelPredictor reads the published ESDF.
+//
+// Variants, all in one run (the machine is shared: ratios are side by side):
+//   headline   trust::predictAverageTrust(..., const DistanceField&) on the EsdfView: the
+//              production entry point (dense-grid sphere kernel at the best SIMD level the CPU
+//              has: AVX-512, AVX2 or scalar; grid_kernel_level says which).
+//   avx2, scalar  the same with the kernel capped at that level (bit-identical results).
+//   generic    the same model and paths through a per-query field class (inlined, `final`): the
+//              per-sphere code path every non-grid field takes (the pre-kernel algorithm).
+//   virtual    the per-query path through the DistanceField interface (virtual call per query).
+//   nearest    per-query, nearest-voxel reads (an approximation, for reference only).
+//   tree       shared prefixes: a tree whose 200 root-to-leaf paths have 40 samples each (4 edges
+//              of 10, branching 5 x 5 x 4 x 2 = 330 edges), every edge predicted once from its
+//              parent (predictTrustSegment); compared with the same 200 leaf paths predicted whole.
+// Flags: --json PATH, --repeats N (default 300), --only NAME (run one variant: for callgrind).
 #include <Eigen/Core>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "trustfly/bench/report.hpp"
+#include "trustfly/common/esdf_view.hpp"
 #include "trustfly/trust/trust_model.hpp"
 
 namespace {
 
 using trustfly::DistanceField;
+using trustfly::EsdfView;
+using trustfly::trust::TrustConfig;
+using trustfly::trust::TrustPrediction;
+using trustfly::trust::TrustState;
 
 // CPU time of this thread [s]: the machine is shared, so wall time would count the time other
 // processes hold our core; the goal is about the work done on one core.
@@ -26,101 +49,78 @@ double threadCpuSeconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-// Local ESDF-like grid. distance(): trilinear, or nearest voxel when `nearest` (the visibility
-// spheres have radii of 0.12..2.4 m, so 0.05 m of quantisation is immaterial there).
-class GridField final : public DistanceField {
+// A per-query field over the same grid (not an EsdfView, so the trust model queries it once per
+// sphere). distance(): EsdfView's trilinear interpolant, or the nearest voxel when `nearest`.
+class QueryField final : public DistanceField {
  public:
-  GridField(const Eigen::Vector3d& origin_W, double voxel_m, int nx, int ny, int nz)
-      : origin_(origin_W),
-        voxel_(voxel_m),
-        inv_voxel_(1.0 / voxel_m),
-        nx_(nx),
-        ny_(ny),
-        nz_(nz),
-        data_(static_cast<size_t>(nx) * ny * nz, 0.0f) {}
+  explicit QueryField(const EsdfView& grid) : grid_(grid) {}
   void setNearest(bool nearest) { nearest_ = nearest; }
-
-  float& at(int x, int y, int z) { return data_[index(x, y, z)]; }
-  Eigen::Vector3d centre(int x, int y, int z) const {
-    return origin_ + voxel_ * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
-  }
-
   bool distance(const Eigen::Vector3d& p_W, double* d) const override {
-    int i[3];
-    double f[3];
-    if (!locate(p_W, i, f)) {
+    if (!nearest_) {
+      return grid_.distance(p_W, d);
+    }
+    Eigen::Vector3i index;
+    float value = 0.0f;
+    if (!grid_.contains(p_W) || !grid_.voxelIndex(p_W, &index) || !grid_.voxelValue(index, &value)) {
       return false;
     }
-    const float* c = &data_[index(i[0], i[1], i[2])];
-    const size_t sy = static_cast<size_t>(nx_), sz = static_cast<size_t>(nx_) * ny_;
-    if (nearest_) {
-      *d = c[(f[0] >= 0.5 ? 1 : 0) + (f[1] >= 0.5 ? sy : 0) + (f[2] >= 0.5 ? sz : 0)];
-      return true;
-    }
-    const double c00 = c[0] + f[0] * (c[1] - c[0]);
-    const double c10 = c[sy] + f[0] * (c[sy + 1] - c[sy]);
-    const double c01 = c[sz] + f[0] * (c[sz + 1] - c[sz]);
-    const double c11 = c[sz + sy] + f[0] * (c[sz + sy + 1] - c[sz + sy]);
-    const double c0 = c00 + f[1] * (c10 - c00);
-    const double c1 = c01 + f[1] * (c11 - c01);
-    *d = c0 + f[2] * (c1 - c0);
+    *d = value;
     return true;
   }
-
   bool distanceAndGradient(const Eigen::Vector3d& p_W, double* d,
                            Eigen::Vector3d* g) const override {
-    int i[3];
-    double f[3];
-    if (!locate(p_W, i, f)) {
-      return false;
-    }
-    const float* c = &data_[index(i[0], i[1], i[2])];
-    const size_t sy = static_cast<size_t>(nx_), sz = static_cast<size_t>(nx_) * ny_;
-    const double v000 = c[0], v100 = c[1], v010 = c[sy], v110 = c[sy + 1];
-    const double v001 = c[sz], v101 = c[sz + 1], v011 = c[sz + sy], v111 = c[sz + sy + 1];
-    const double c00 = v000 + f[0] * (v100 - v000), c10 = v010 + f[0] * (v110 - v010);
-    const double c01 = v001 + f[0] * (v101 - v001), c11 = v011 + f[0] * (v111 - v011);
-    const double c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
-    *d = c0 + f[2] * (c1 - c0);
-    const double gx0 = (v100 - v000) + f[1] * ((v110 - v010) - (v100 - v000));
-    const double gx1 = (v101 - v001) + f[1] * ((v111 - v011) - (v101 - v001));
-    (*g)[0] = (gx0 + f[2] * (gx1 - gx0)) * inv_voxel_;
-    (*g)[1] = ((c10 - c00) + f[2] * ((c11 - c01) - (c10 - c00))) * inv_voxel_;
-    (*g)[2] = (c1 - c0) * inv_voxel_;
-    return true;
+    return grid_.distanceAndGradient(p_W, d, g);
   }
 
  private:
-  size_t index(int x, int y, int z) const { return (static_cast<size_t>(z) * ny_ + y) * nx_ + x; }
-  bool locate(const Eigen::Vector3d& p, int* i, double* f) const {
-    const int n[3] = {nx_, ny_, nz_};
-    for (int a = 0; a < 3; ++a) {
-      const double u = (p[a] - origin_[a]) * inv_voxel_ - 0.5;
-      if (!(u >= 0.0) || u >= n[a] - 1) {
-        return false;
-      }
-      i[a] = static_cast<int>(u);
-      f[a] = u - i[a];
-    }
-    return true;
-  }
-
-  Eigen::Vector3d origin_;
-  double voxel_, inv_voxel_;
-  int nx_, ny_, nz_;
-  std::vector<float> data_;
+  const EsdfView& grid_;
   bool nearest_ = false;
 };
+
+// Samples of an arc at 2 m/s from (p0, yaw0) with yaw rate w and climb vz, j = 0..n-1 at Δt.
+void arc(const Eigen::Vector3d& p0, double yaw0, double w, double vz, int n,
+         Eigen::Vector3d* positions, Eigen::Vector3d* velocities, double* yaws) {
+  for (int j = 0; j < n; ++j) {
+    const double t = 0.05 * j, yaw = yaw0 + w * t;
+    velocities[j] = Eigen::Vector3d(2.0 * std::cos(yaw), 2.0 * std::sin(yaw), vz);
+    positions[j] = p0 + (w != 0.0 ? Eigen::Vector3d((std::sin(yaw) - std::sin(yaw0)) * 2.0 / w,
+                                                    (std::cos(yaw0) - std::cos(yaw)) * 2.0 / w,
+                                                    vz * t)
+                                  : Eigen::Vector3d(2.0 * t * std::cos(yaw0),
+                                                    2.0 * t * std::sin(yaw0), vz * t));
+    yaws[j] = yaw;
+  }
+}
+
+struct Args {
+  std::string only;
+  int repeats = 300;
+};
+
+Args parseArgs(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i + 1 < argc; ++i) {
+    if (std::strcmp(argv[i], "--repeats") == 0) {
+      a.repeats = std::max(1, std::atoi(argv[i + 1]));
+    } else if (std::strcmp(argv[i], "--only") == 0) {
+      a.only = argv[i + 1];
+    }
+  }
+  return a;
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  using trustfly::trust::TrustConfig;
-  using trustfly::trust::TrustState;
-  constexpr int kPaths = 200, kSamples = 40, kRepeats = 300;
+  const Args args = parseArgs(argc, argv);
+  constexpr int kPaths = 200, kSamples = 40;
+  const int repeats = args.repeats;
 
-  // Field: 128 x 128 x 32 voxels around the vehicle at the origin; 30 trees.
-  GridField field(Eigen::Vector3d(-6.4, -6.4, 0.0), 0.1, 128, 128, 32);
+  // Field: 128 x 128 x 32 voxels around the vehicle at the origin; 30 trees. Voxel (x, y, z) has
+  // its centre at (-6.35, -6.35, 0.05) + 0.1 (x, y, z) (EsdfView's origin = centre of voxel 0).
+  const int nx = 128, ny = 128, nz = 32;
+  const Eigen::Vector3d origin_W(-6.35, -6.35, 0.05);
+  std::vector<float> voxels(static_cast<size_t>(nx) * ny * nz);
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> uxy(-6.0, 6.0), ur(0.15, 0.35);
   std::vector<Eigen::Vector3d> trees;  // x, y, radius
@@ -130,18 +130,21 @@ int main(int argc, char** argv) {
       trees.push_back(t);
     }
   }
-  for (int z = 0; z < 32; ++z) {
-    for (int y = 0; y < 128; ++y) {
-      for (int x = 0; x < 128; ++x) {
-        const Eigen::Vector3d c = field.centre(x, y, z);
+  for (int z = 0; z < nz; ++z) {
+    for (int y = 0; y < ny; ++y) {
+      for (int x = 0; x < nx; ++x) {
+        const Eigen::Vector3d c = origin_W + 0.1 * Eigen::Vector3d(x, y, z);
         double d = 10.0;
         for (const auto& t : trees) {
           d = std::min(d, std::hypot(c.x() - t.x(), c.y() - t.y()) - t.z());
         }
-        field.at(x, y, z) = static_cast<float>(d);
+        voxels[static_cast<size_t>(x) + nx * (static_cast<size_t>(y) + ny * z)] =
+            static_cast<float>(d);
       }
     }
   }
+  const EsdfView grid(voxels.data(), Eigen::Vector3i(nx, ny, nz), origin_W, 0.1);
+  QueryField per_query(grid);
 
   // 200 candidate arcs: v = 2 m/s, yaw rate in [-0.75, 0.75], climb in [-0.3, 0.3] m/s.
   std::uniform_real_distribution<double> uw(-0.75, 0.75), uvz(-0.3, 0.3);
@@ -149,17 +152,65 @@ int main(int argc, char** argv) {
   std::vector<double> yaws(kPaths * kSamples);
   for (int c = 0; c < kPaths; ++c) {
     const double w = uw(rng), vz = uvz(rng), yaw0 = 0.3 * uw(rng);
-    for (int j = 0; j < kSamples; ++j) {
-      const double t = 0.05 * j, yaw = yaw0 + w * t;
-      const size_t k = static_cast<size_t>(c * kSamples + j);
-      velocities[k] = Eigen::Vector3d(2.0 * std::cos(yaw), 2.0 * std::sin(yaw), vz);
-      positions[k] = w != 0.0
-                         ? Eigen::Vector3d((std::sin(yaw) - std::sin(yaw0)) * 2.0 / w,
-                                           (std::cos(yaw0) - std::cos(yaw)) * 2.0 / w, 1.5 + vz * t)
-                         : Eigen::Vector3d(2.0 * t, 0.0, 1.5 + vz * t);
-      yaws[k] = yaw;
+    const size_t k = static_cast<size_t>(c * kSamples);
+    arc(Eigen::Vector3d(0.0, 0.0, 1.5), yaw0, w, vz, kSamples, &positions[k], &velocities[k],
+        &yaws[k]);
+  }
+
+  // Tree: level sizes 5, 25, 100, 200 (branching 5, 5, 4, 2), edges of 10 samples; node e's
+  // samples are [10 e, 10 e + 10) of the edge arrays, its parent parent[e] (-1 = root).
+  constexpr int kEdgeSamples = 10;
+  const int branching[4] = {5, 5, 4, 2};
+  std::vector<int> parent, level_begin{0};
+  std::vector<Eigen::Vector3d> edge_p, edge_v;
+  std::vector<double> edge_yaw;
+  {
+    std::vector<int> previous{-1};
+    for (int level = 0; level < 4; ++level) {
+      std::vector<int> current;
+      for (const int par : previous) {
+        for (int b = 0; b < branching[level]; ++b) {
+          const int e = static_cast<int>(parent.size());
+          parent.push_back(par);
+          edge_p.resize(edge_p.size() + kEdgeSamples);
+          edge_v.resize(edge_v.size() + kEdgeSamples);
+          edge_yaw.resize(edge_yaw.size() + kEdgeSamples);
+          // Continue from the parent's last sample, one Δt on.
+          Eigen::Vector3d p0(0.0, 0.0, 1.5);
+          double yaw0 = 0.3 * uw(rng);
+          if (par >= 0) {
+            const size_t last = static_cast<size_t>(par * kEdgeSamples + kEdgeSamples - 1);
+            p0 = edge_p[last] + 0.05 * edge_v[last];
+            yaw0 = edge_yaw[last];
+          }
+          const size_t k = static_cast<size_t>(e * kEdgeSamples);
+          arc(p0, yaw0, uw(rng), uvz(rng), kEdgeSamples, &edge_p[k], &edge_v[k], &edge_yaw[k]);
+          current.push_back(e);
+        }
+      }
+      previous = current;
+      level_begin.push_back(static_cast<int>(parent.size()));
     }
   }
+  const int edges = static_cast<int>(parent.size());
+  const int leaf_begin = level_begin[3];
+  // Leaf paths, concatenated (for the whole-path reference).
+  std::vector<Eigen::Vector3d> leaf_p, leaf_v;
+  std::vector<double> leaf_yaw;
+  for (int leaf = leaf_begin; leaf < edges; ++leaf) {
+    std::vector<int> chain;
+    for (int e = leaf; e >= 0; e = parent[static_cast<size_t>(e)]) chain.push_back(e);
+    std::reverse(chain.begin(), chain.end());
+    for (const int e : chain) {
+      for (int j = 0; j < kEdgeSamples; ++j) {
+        const size_t k = static_cast<size_t>(e * kEdgeSamples + j);
+        leaf_p.push_back(edge_p[k]);
+        leaf_v.push_back(edge_v[k]);
+        leaf_yaw.push_back(edge_yaw[k]);
+      }
+    }
+  }
+  const int leaves = edges - leaf_begin;
 
   const TrustConfig config;
   const trustfly::trust::TrustModel model(config);
@@ -170,64 +221,180 @@ int main(int argc, char** argv) {
 
   // One timed run = all 200 predictions; repeated, median reported.
   double checksum = 0.0;
-  std::vector<double> wall_ms;  // of the headline variant
-  auto measure = [&](auto&& predict_one) {
+  std::vector<double> wall_ms;  // of the last variant measured
+  auto measure = [&](const char* name, auto&& run_once) {
     std::vector<double> ms;
-    ms.reserve(kRepeats);
     wall_ms.clear();
-    for (int r = 0; r < kRepeats; ++r) {
+    if (!args.only.empty() && args.only != name) {
+      return ms;
+    }
+    ms.reserve(static_cast<size_t>(repeats));
+    for (int r = 0; r < repeats; ++r) {
       const double w0 = trustfly::bench::nowSeconds();
       const double t0 = threadCpuSeconds();
-      for (int c = 0; c < kPaths; ++c) {
-        checksum += predict_one(static_cast<size_t>(c * kSamples));
-      }
+      checksum += run_once();
       ms.push_back((threadCpuSeconds() - t0) * 1e3);
       wall_ms.push_back((trustfly::bench::nowSeconds() - w0) * 1e3);
     }
     return ms;
   };
-  const DistanceField& as_interface = field;
-  // (a) through the DistanceField interface (virtual call per query), trilinear.
-  const auto virtual_ms = measure([&](size_t k) {
-    return model.predictAverageTrust(start, &positions[k], &velocities[k], &yaws[k], kSamples,
-                                     as_interface);
+  auto paths = [&](auto&& predict_one) {
+    double sum = 0.0;
+    for (int c = 0; c < kPaths; ++c) {
+      sum += predict_one(static_cast<size_t>(c * kSamples));
+    }
+    return sum;
+  };
+  const DistanceField& as_interface = grid;
+  const DistanceField& per_query_interface = per_query;
+
+  // (a) headline: the production entry point on the EsdfView.
+  const auto headline_ms = measure("headline", [&] {
+    return paths([&](size_t k) {
+      return trustfly::trust::predictAverageTrust(config, start, &positions[k], &velocities[k],
+                                                  &yaws[k], kSamples, as_interface);
+    });
   });
-  // (b) inlined on the concrete final field type, trilinear.
-  const auto inlined_ms = measure([&](size_t k) {
-    return trustfly::trust::predictAverageTrustWith(config, start, &positions[k], &velocities[k],
-                                                    &yaws[k], kSamples, field);
+  const std::vector<double> headline_wall_ms = wall_ms;
+  // (a') the same with the sphere kernel capped at AVX2 and at scalar code.
+  namespace td = trustfly::trust::detail;
+  const td::GridSimd best = td::gridSimd();
+  auto at_level = [&](td::GridSimd level, const char* name) {
+    std::vector<double> ms;
+    if (td::setGridSimd(level) == level && level != best) {
+      ms = measure(name, [&] {
+        return paths([&](size_t k) {
+          return trustfly::trust::predictAverageTrust(config, start, &positions[k],
+                                                      &velocities[k], &yaws[k], kSamples,
+                                                      as_interface);
+        });
+      });
+    }
+    td::setGridSimd(best);
+    return ms;
+  };
+  const auto avx2_ms = at_level(td::GridSimd::kAvx2, "avx2");
+  const auto scalar_ms = at_level(td::GridSimd::kScalar, "scalar");
+  // (b) per-query, inlined (final field class).
+  const auto generic_ms = measure("generic", [&] {
+    return paths([&](size_t k) {
+      return trustfly::trust::predictAverageTrustWith(config, start, &positions[k], &velocities[k],
+                                                      &yaws[k], kSamples, per_query);
+    });
   });
-  const std::vector<double> inlined_wall_ms = wall_ms;
-  // (c) inlined, nearest-voxel visibility/safety distance.
-  field.setNearest(true);
-  const auto nearest_ms = measure([&](size_t k) {
-    return trustfly::trust::predictAverageTrustWith(config, start, &positions[k], &velocities[k],
-                                                    &yaws[k], kSamples, field);
+  // (c) per-query through the DistanceField interface.
+  const auto virtual_ms = measure("virtual", [&] {
+    return paths([&](size_t k) {
+      return trustfly::trust::predictAverageTrust(config, start, &positions[k], &velocities[k],
+                                                  &yaws[k], kSamples, per_query_interface);
+    });
   });
-  field.setNearest(false);
+  // (d) per-query, nearest voxel (approximation).
+  per_query.setNearest(true);
+  const auto nearest_ms = measure("nearest", [&] {
+    return paths([&](size_t k) {
+      return trustfly::trust::predictAverageTrustWith(config, start, &positions[k], &velocities[k],
+                                                      &yaws[k], kSamples, per_query);
+    });
+  });
+  per_query.setNearest(false);
+  // (e) tree: every edge once from its parent's prediction (parents precede children).
+  std::vector<TrustPrediction> node(static_cast<size_t>(edges));
+  const TrustPrediction root = trustfly::trust::startPrediction(start);
+  auto run_tree = [&] {
+    for (int e = 0; e < edges; ++e) {
+      const size_t k = static_cast<size_t>(e * kEdgeSamples);
+      const int par = parent[static_cast<size_t>(e)];
+      trustfly::trust::predictTrustSegment(config, par < 0 ? root : node[static_cast<size_t>(par)],
+                                           &edge_p[k], &edge_v[k], &edge_yaw[k], kEdgeSamples,
+                                           as_interface, &node[static_cast<size_t>(e)]);
+    }
+    double sum = 0.0;
+    for (int leaf = leaf_begin; leaf < edges; ++leaf) {
+      sum += node[static_cast<size_t>(leaf)].averageTrust();
+    }
+    return sum;
+  };
+  auto run_leaves_whole = [&] {
+    double sum = 0.0;
+    for (int i = 0; i < leaves; ++i) {
+      const size_t k = static_cast<size_t>(i * 4 * kEdgeSamples);
+      sum += trustfly::trust::predictAverageTrust(config, start, &leaf_p[k], &leaf_v[k],
+                                                  &leaf_yaw[k], 4 * kEdgeSamples, as_interface);
+    }
+    return sum;
+  };
+  const auto tree_ms = measure("tree", run_tree);
+  const auto tree_whole_ms = measure("tree_whole", run_leaves_whole);
+  // Exactness of the tree form: every leaf's average equals its whole-path prediction.
+  // (Skipped with --only, so a callgrind run counts one variant only.)
+  const bool verify = args.only.empty();
+  if (verify) run_tree();
+  int tree_mismatches = 0;
+  for (int i = 0; verify && i < leaves; ++i) {
+    const size_t k = static_cast<size_t>(i * 4 * kEdgeSamples);
+    const double whole = trustfly::trust::predictAverageTrust(
+        config, start, &leaf_p[k], &leaf_v[k], &leaf_yaw[k], 4 * kEdgeSamples, as_interface);
+    tree_mismatches += node[static_cast<size_t>(leaf_begin + i)].averageTrust() == whole ? 0 : 1;
+  }
+  // Exactness of the grid kernel: same result as the per-query path, path by path.
+  int kernel_mismatches = 0;
+  for (int c = 0; verify && c < kPaths; ++c) {
+    const size_t k = static_cast<size_t>(c * kSamples);
+    kernel_mismatches +=
+        trustfly::trust::predictAverageTrust(config, start, &positions[k], &velocities[k],
+                                             &yaws[k], kSamples, as_interface) ==
+                trustfly::trust::predictAverageTrustWith(config, start, &positions[k],
+                                                         &velocities[k], &yaws[k], kSamples,
+                                                         per_query)
+            ? 0
+            : 1;
+  }
 
   const double queries = kPaths * kSamples * (1.0 + config.visibility_spheres);
   using trustfly::bench::median;
   using trustfly::bench::percentile;
   using trustfly::bench::Report;
   Report report("trust");
-  report.metric("predict_200x40_ms_p50", median(inlined_ms));
-  report.metric("predict_200x40_ms_p99", percentile(inlined_ms, 99.0));
-  report.metric("predict_200x40_virtual_ms_p50", median(virtual_ms));
-  report.metric("predict_200x40_nearest_ms_p50", median(nearest_ms));
-  report.metric("predict_200x40_wall_ms_p50", median(inlined_wall_ms));
+  auto metric = [&](const char* key, const std::vector<double>& ms) {
+    if (!ms.empty()) report.metric(key, median(ms));
+  };
+  metric("predict_200x40_ms_p50", headline_ms);
+  if (!headline_ms.empty()) {
+    report.metric("predict_200x40_ms_p99", percentile(headline_ms, 99.0));
+    report.metric("predict_200x40_wall_ms_p50", median(headline_wall_ms));
+    report.metric("ns_per_query_p50", median(headline_ms) * 1e6 / queries);
+  }
+  metric("predict_200x40_avx2_kernel_ms_p50", avx2_ms);
+  metric("predict_200x40_scalar_kernel_ms_p50", scalar_ms);
+  report.metric("grid_kernel_level", static_cast<double>(best));  // 0 scalar, 1 AVX2, 2 AVX-512
+  metric("predict_200x40_generic_ms_p50", generic_ms);
+  metric("predict_200x40_virtual_ms_p50", virtual_ms);
+  metric("predict_200x40_nearest_ms_p50", nearest_ms);
+  metric("predict_tree_200x40_ms_p50", tree_ms);
+  metric("predict_tree_200x40_whole_paths_ms_p50", tree_whole_ms);
   report.metric("field_queries_per_run", queries);
-  report.metric("ns_per_query_p50", median(inlined_ms) * 1e6 / queries);
-  auto row = [&](const char* name, const std::vector<double>& ms) {
+  report.metric("tree_edges", edges);
+  report.metric("tree_mismatches", tree_mismatches);
+  report.metric("kernel_mismatches", kernel_mismatches);
+  auto row = [&](const char* name, const std::vector<double>& ms, int samples) {
+    if (ms.empty()) return;
     report.row({{"variant", name},
+                {"samples/run", std::to_string(samples)},
                 {"p50 CPU [ms]", Report::fmt(median(ms), 4)},
                 {"p99 CPU [ms]", Report::fmt(percentile(ms, 99.0), 4)},
-                {"ns/query", Report::fmt(median(ms) * 1e6 / queries, 2)},
+                {"ns/sample", Report::fmt(median(ms) * 1e6 / samples, 1)},
                 {"goal [ms]", "0.5"}});
   };
-  row("inlined, trilinear grid (headline)", inlined_ms);
-  row("DistanceField interface, trilinear grid", virtual_ms);
-  row("inlined, nearest-voxel grid", nearest_ms);
-  std::fprintf(stderr, "checksum %.6f\n", checksum / (3.0 * kRepeats));
-  return report.finish(argc, argv);
+  row("EsdfView, grid kernel (headline)", headline_ms, kPaths * kSamples);
+  row("EsdfView, grid kernel capped at AVX2", avx2_ms, kPaths * kSamples);
+  row("EsdfView, grid kernel, scalar", scalar_ms, kPaths * kSamples);
+  row("per-query field, inlined", generic_ms, kPaths * kSamples);
+  row("per-query field, DistanceField interface", virtual_ms, kPaths * kSamples);
+  row("per-query field, nearest voxel (approx.)", nearest_ms, kPaths * kSamples);
+  row("tree 200 leaves x 40, per edge (shared prefixes)", tree_ms, edges * kEdgeSamples);
+  row("tree 200 leaves x 40, each leaf path whole", tree_whole_ms, leaves * 4 * kEdgeSamples);
+  std::fprintf(stderr, "checksum %.6f, tree mismatches %d, kernel mismatches %d\n",
+               checksum / repeats, tree_mismatches, kernel_mismatches);
+  return report.finish(argc, argv) != 0 || tree_mismatches != 0 || kernel_mismatches != 0 ? 1 : 0;
 }

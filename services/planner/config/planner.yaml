@@ -5,6 +5,8 @@ planner:
   max_operator_velocity_mps: 2.0     # |v_x| of u_h is clamped to this (SPEC 3.5)
   human_primitive_duration_s: 2.0    # T_h of gamma_uh (eq. 21)
   brake_duration_min_s: 0.6          # shortest braking trajectory tried (last fallback)
+  emergency_brake: true              # no brake passes the hard check: publish the one with the
+                                     # largest min ESDF distance (never keep the old plan)
 
   safety:                            # hard check of every primitive and of what is published
     vehicle_radius_m: 0.2

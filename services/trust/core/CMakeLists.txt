@@ -2,6 +2,7 @@
 # fit. Middleware-free: never links DDS.
 add_library(trustfly_trust_core
   src/trust_model.cpp
+  src/grid_kernel.cpp
   src/trust_config.cpp
   src/replay.cpp
   src/fit.cpp
@@ -10,3 +11,6 @@ add_library(trustfly::trust_core ALIAS trustfly_trust_core)
 target_include_directories(trustfly_trust_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(trustfly_trust_core PUBLIC trustfly::common Eigen3::Eigen
                                           PRIVATE trustfly::options)
+# The SIMD sphere kernels must give the scalar kernel's bits: no a*b+c -> fma contraction (GCC
+# contracts by default for C++, and AVX-512F has FMA instructions).
+set_source_files_properties(src/grid_kernel.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -12,3 +12,5 @@ trustfly_add_gtest(NAME test_planner_closed_loop SOURCES test_closed_loop.cpp
                    LIBS ${_planner_test_libs} LABELS unit TIMEOUT 120)
 target_compile_definitions(test_planner_config PRIVATE
   TRUSTFLY_PLANNER_CONFIG_FILE="${PROJECT_SOURCE_DIR}/services/planner/config/planner.yaml")
+trustfly_add_gtest(NAME test_planner_emergency_brake SOURCES test_emergency_brake.cpp
+                   LIBS ${_planner_test_libs} LABELS unit TIMEOUT 60)

@@ -6,3 +6,10 @@ trustfly_add_gtest(NAME test_trust
   TIMEOUT 60)
 target_compile_definitions(test_trust PRIVATE
   TRUSTFLY_TRUST_CONFIG_YAML="${CMAKE_CURRENT_SOURCE_DIR}/../../../services/trust/config/trust.yaml")
+
+# The dense-grid (EsdfView) sphere kernels against the per-query path, at every SIMD level.
+trustfly_add_gtest(NAME test_trust_grid_kernel
+  SOURCES test_trust_grid_kernel.cpp
+  LIBS trustfly::trust_core
+  LABELS unit
+  TIMEOUT 60)

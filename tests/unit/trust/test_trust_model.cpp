@@ -390,16 +390,31 @@ TEST(TrustPredict, SegmentsChainedFromParentStateEqualWholePath) {
   TrustState whole_end;
   const double whole =
       predictAverageTrust(config, start, p.data(), v.data(), yaw.data(), kN, tree, &whole_end);
-  // WHEN predicting segment by segment, each from the previous segment's end state
+  // WHEN predicting segment by segment, each continuing the previous segment's prediction
   TrustPrediction a, b, c;
   predictTrustSegment(config, start, &p[0], &v[0], &yaw[0], 12, tree, &a);
-  predictTrustSegment(config, a.end, &p[12], &v[12], &yaw[12], 25, tree, &b);
-  predictTrustSegment(config, b.end, &p[37], &v[37], &yaw[37], 13, tree, &c);
-  // THEN the combined average and the end state match the whole-path prediction
-  EXPECT_EQ(a.samples + b.samples + c.samples, kN);
-  EXPECT_NEAR((a.trust_sum + b.trust_sum + c.trust_sum) / kN, whole, 1e-14);
+  predictTrustSegment(config, a, &p[12], &v[12], &yaw[12], 25, tree, &b);
+  predictTrustSegment(config, b, &p[37], &v[37], &yaw[37], 13, tree, &c);
+  // THEN the chained average and the end state equal the whole-path prediction, bit for bit
+  EXPECT_EQ(c.samples, kN);
+  EXPECT_EQ(c.averageTrust(), whole);
+  EXPECT_EQ(c.trust_sum / kN, whole);
   EXPECT_EQ(c.end.trust, whole_end.trust);
+  EXPECT_EQ(c.end.capability, whole_end.capability);
   EXPECT_EQ(c.end.k, 2);
+  // AND every prefix equals its own whole-path prediction (what a tree node holds)
+  EXPECT_EQ(a.averageTrust(),
+            predictAverageTrust(config, start, p.data(), v.data(), yaw.data(), 12, tree));
+  EXPECT_EQ(b.averageTrust(),
+            predictAverageTrust(config, start, p.data(), v.data(), yaw.data(), 37, tree));
+  // AND continuing in place (out aliases the parent) works, and an empty segment is neutral
+  TrustPrediction in_place = a;
+  predictTrustSegment(config, in_place, &p[12], &v[12], &yaw[12], 25, tree, &in_place);
+  EXPECT_EQ(in_place.averageTrust(), b.averageTrust());
+  TrustPrediction empty;
+  predictTrustSegment(config, c, &p[0], &v[0], &yaw[0], 0, tree, &empty);
+  EXPECT_EQ(empty.averageTrust(), whole);
+  EXPECT_EQ(startPrediction(start).averageTrust(), start.trust);
   EXPECT_NE(whole, start.trust);  // the path did move trust (two updates happened)
 }
 

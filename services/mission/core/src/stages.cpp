@@ -108,6 +108,26 @@ double TrustModelPredictor::predictAverageTrust(const planner::CandidateSamples&
                                     samples.size(), *field_);
 }
 
+bool TrustModelPredictor::beginTree(int nodes) const {
+  if (field_ == nullptr || nodes < 1) {
+    return false;
+  }
+  if (nodes_.size() < static_cast<size_t>(nodes)) {
+    nodes_.resize(static_cast<size_t>(nodes));  // once: the node budget is fixed
+  }
+  nodes_[0] = trust::startPrediction(start_);
+  return true;
+}
+
+double TrustModelPredictor::predictNode(int node, int parent,
+                                        const planner::CandidateSamples& node_samples) const {
+  trust::TrustPrediction& out = nodes_[static_cast<size_t>(node)];
+  trust::predictTrustSegment(config_, nodes_[static_cast<size_t>(parent)],
+                             node_samples.position_W.data(), node_samples.velocity_W.data(),
+                             node_samples.yaw_rad.data(), node_samples.size(), *field_, &out);
+  return out.averageTrust();
+}
+
 PlannerStage::PlannerStage(const planner::PlannerConfig& planner, const PlannerStageConfig& stage,
                            const trust::TrustConfig& trust)
     : planner_(planner), stage_(stage), trust_config_(trust), predictor_(trust) {}

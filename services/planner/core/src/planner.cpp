@@ -162,6 +162,31 @@ Planner::Planner(const PlannerConfig& config)
   candidate_.position_W.reserve(trust_samples);
   candidate_.velocity_W.reserve(trust_samples);
   candidate_.yaw_rad.reserve(trust_samples);
+  tree_trust_done_.reserve(nodes);
+  tree_end_s_.reserve(nodes);
+  tree_last_k_.reserve(nodes);
+  tree_trust_.reserve(nodes);
+}
+
+// Last trust sample index k (t = k dt) of a path of duration total_s.
+static int lastSampleIndex(double total_s, double dt_s) {
+  return static_cast<int>(std::floor(total_s / dt_s + 1e-9));
+}
+
+void Planner::appendNodeSamples(int node, double piece_start_s, int first_k, int last_k,
+                                double dt_s, CandidateSamples* samples) const {
+  const TreeNode& n = tree_.nodes()[static_cast<size_t>(node)];
+  for (int k = first_k; k <= last_k; ++k) {
+    const double t = k * dt_s;
+    const double tau = std::min(t - piece_start_s, n.duration_s);
+    Eigen::Vector3d v;
+    const Eigen::Vector3d p = positionAt(n.coeffs_W, tau, &v);
+    const double node_yaw =
+        n.start_yaw_rad + (n.end_yaw_rad - n.start_yaw_rad) * (tau / n.duration_s);
+    samples->position_W.push_back(p);
+    samples->velocity_W.push_back(v);
+    samples->yaw_rad.push_back(headingOr(v, node_yaw));
+  }
 }
 
 void Planner::sampleCandidate(int node, const FlatOutput& start, double start_time_s,
@@ -172,29 +197,44 @@ void Planner::sampleCandidate(int node, const FlatOutput& start, double start_ti
   samples->clear();
   samples->dt_s = dt_s;
   samples->start_time_s = start_time_s;
+  // Sample k (t = k dt, k = 0..K) belongs to the first primitive of the chain whose end time
+  // reaches it (k <= its last index): the same split as the per-node form (treeTrust), so the
+  // samples of a candidate are its parent's samples plus its own primitive's.
   const auto& nodes = tree_.nodes();
-  double total = 0.0;
-  for (const int n : chain_) total += nodes[static_cast<size_t>(n)].duration_s;
-  const int count = static_cast<int>(std::floor(total / dt_s + 1e-9));
-  size_t piece = 0;
   double piece_start = 0.0;
-  for (int k = 0; k <= count; ++k) {
-    const double t = k * dt_s;
-    while (piece + 1 < chain_.size() &&
-           t > piece_start + nodes[static_cast<size_t>(chain_[piece])].duration_s + 1e-12) {
-      piece_start += nodes[static_cast<size_t>(chain_[piece])].duration_s;
-      ++piece;
-    }
-    const TreeNode& n = nodes[static_cast<size_t>(chain_[piece])];
-    const double tau = std::min(t - piece_start, n.duration_s);
-    Eigen::Vector3d v;
-    const Eigen::Vector3d p = positionAt(n.coeffs_W, tau, &v);
-    const double node_yaw =
-        n.start_yaw_rad + (n.end_yaw_rad - n.start_yaw_rad) * (tau / n.duration_s);
-    samples->position_W.push_back(p);
-    samples->velocity_W.push_back(v);
-    samples->yaw_rad.push_back(headingOr(v, node_yaw));
+  int last_k = -1;
+  for (const int n : chain_) {
+    const double piece_end = piece_start + nodes[static_cast<size_t>(n)].duration_s;
+    const int node_last_k = lastSampleIndex(piece_end, dt_s);
+    appendNodeSamples(n, piece_start, last_k + 1, node_last_k, dt_s, samples);
+    last_k = std::max(last_k, node_last_k);
+    piece_start = piece_end;
   }
+}
+
+double Planner::treeTrust(int node, double dt_s, const TrustPredictor& predictor) {
+  tree_.chainTo(node, &chain_);
+  const auto& nodes = tree_.nodes();
+  size_t first = 0;  // first node of the chain not predicted yet this cycle
+  while (first < chain_.size() && tree_trust_done_[static_cast<size_t>(chain_[first])] != 0) {
+    ++first;
+  }
+  for (size_t i = first; i < chain_.size(); ++i) {
+    const int n = chain_[i];
+    const int parent = nodes[static_cast<size_t>(n)].parent;
+    const double piece_start = tree_end_s_[static_cast<size_t>(parent)];
+    const double piece_end = piece_start + nodes[static_cast<size_t>(n)].duration_s;
+    const int parent_last_k = tree_last_k_[static_cast<size_t>(parent)];
+    const int node_last_k = std::max(parent_last_k, lastSampleIndex(piece_end, dt_s));
+    candidate_.clear();
+    candidate_.dt_s = dt_s;
+    appendNodeSamples(n, piece_start, parent_last_k + 1, node_last_k, dt_s, &candidate_);
+    tree_trust_[static_cast<size_t>(n)] = predictor.predictNode(n, parent, candidate_);
+    tree_end_s_[static_cast<size_t>(n)] = piece_end;
+    tree_last_k_[static_cast<size_t>(n)] = node_last_k;
+    tree_trust_done_[static_cast<size_t>(n)] = 1;
+  }
+  return tree_trust_[static_cast<size_t>(node)];
 }
 
 bool Planner::buildPrimitivePath(int node, double start_time_s, Trajectory* out) {
@@ -252,20 +292,59 @@ bool Planner::optimizePath(int node, const StartState& start, const DistanceFiel
   return true;
 }
 
-bool Planner::buildBrake(const StartState& start, const DistanceField& field, Trajectory* out) {
+bool Planner::buildBrake(const StartState& start, const DistanceField& field, Trajectory* out,
+                         PlannerStatus* status) {
   // Stop with zero velocity, acceleration, jerk and snap (eq. 21 with u = 0); try longer
   // durations until one passes the hard check.
   const double speed = start.state.velocity_W.norm();
   const double nominal =
       std::max(config_.brake_duration_min_s, 2.0 * speed / config_.safety.max_acceleration_mps2);
-  for (const double factor : {1.0, 1.5, 2.0, 3.0, 4.0}) {
+  constexpr double kFactors[] = {1.0, 1.5, 2.0, 3.0, 4.0};
+  double best_distance = -std::numeric_limits<double>::infinity();
+  double best_T = 0.0;
+  PieceCoeffs best_coeffs = PieceCoeffs::Zero();
+  for (const double factor : kFactors) {
     const double T = nominal * factor;
     const PrimitiveSolver solver(T);
     const PieceCoeffs coeffs = solver.solve(start.state, Eigen::Vector3d::Zero());
     if (checker_.checkPiece(field, coeffs, T, true) == SafetyViolation::kNone) {
       *out = Trajectory(start.time_s, {PolynomialPiece{T, coeffs}});
+      status->brake_min_distance_m = checker_.minDistance(field, coeffs, T);
       return out->isValid();
     }
+    const double d = checker_.minDistance(field, coeffs, T);
+    // Ties go to the shorter brake (stops sooner, stays closer to the observed start).
+    if (d > best_distance + 1e-6) {
+      best_distance = d;
+      best_T = T;
+      best_coeffs = coeffs;
+    }
+  }
+  // Emergency candidates also include the shortest brakes the acceleration limit allows (below
+  // brake_duration_min_s): when the start is already close, stopping sooner is what keeps the
+  // distance. Dynamics are not checked here (the tracker saturates; a contact is worse).
+  const double shortest = std::max(0.2, 2.0 * speed / config_.safety.max_acceleration_mps2);
+  for (const double factor : kFactors) {
+    const double T = shortest * factor;
+    if (T >= nominal - 1e-9) break;  // already tried above
+    const PrimitiveSolver solver(T);
+    const PieceCoeffs coeffs = solver.solve(start.state, Eigen::Vector3d::Zero());
+    const double d = checker_.minDistance(field, coeffs, T);
+    if (d > best_distance + 1e-6) {
+      best_distance = d;
+      best_T = T;
+      best_coeffs = coeffs;
+    }
+  }
+  // Emergency brake: nothing passes the hard check (the start is inside the margin, or an
+  // obstacle was just seen within the stopping distance). Publishing nothing would leave the
+  // vehicle on its previous plan, which is the one flying into that obstacle, so the brake with
+  // the largest minimum ESDF distance is published whenever the field answers along it.
+  if (best_T > 0.0 && std::isfinite(best_distance) && config_.emergency_brake) {
+    *out = Trajectory(start.time_s, {PolynomialPiece{best_T, best_coeffs}});
+    status->emergency_brake = true;
+    status->brake_min_distance_m = best_distance;
+    return out->isValid();
   }
   return false;
 }
@@ -319,6 +398,12 @@ PlanResult Planner::plan(const PlannerInput& input) {
 
   // 2. Tree (Algorithm 1, lines 1-12).
   checker_.setLocalMapCenter(start.state.position_W);
+  double start_distance_m = std::numeric_limits<double>::infinity();
+  if (!field.distance(start.state.position_W, &start_distance_m) ||
+      !std::isfinite(start_distance_m)) {
+    start_distance_m = std::numeric_limits<double>::infinity();  // the start check rejects it
+  }
+  checker_.setStartDistance(start_distance_m);
   tree_.build(start.state, start.yaw_rad, command, human_direction, field, checker_);
   // A min-jerk (MINCO) plan has snap jumps at its joints; matching a large start snap in every
   // degree-8 primitive (eq. 21) can push all of them over the jerk limit. The tracker uses
@@ -414,11 +499,26 @@ PlanResult Planner::plan(const PlannerInput& input) {
             return distance_cost_[static_cast<size_t>(a)] < distance_cost_[static_cast<size_t>(b)];
           });
       double best_cost = std::numeric_limits<double>::infinity();
+      // Tree form when the predictor has it: every tree edge is predicted once, continuing its
+      // parent (candidates share their prefixes); same values as whole candidates.
+      const bool tree_form = input.trust_predictor->beginTree(N);
+      if (tree_form) {
+        tree_trust_done_.assign(static_cast<size_t>(N), 0);
+        tree_end_s_.assign(static_cast<size_t>(N), 0.0);
+        tree_last_k_.assign(static_cast<size_t>(N), -1);
+        tree_trust_.assign(static_cast<size_t>(N), input.trust);
+        tree_trust_done_[0] = 1;  // the root: start state, no samples
+      }
       for (int i = 0; i < evaluate; ++i) {
         const int n = order_[static_cast<size_t>(i)];
-        sampleCandidate(n, start.state, start.time_s, start.yaw_rad,
-                        config_.selection.trust_sample_dt_s, &candidate_);
-        const double trust = input.trust_predictor->predictAverageTrust(candidate_);
+        double trust = 0.0;
+        if (tree_form) {
+          trust = treeTrust(n, config_.selection.trust_sample_dt_s, *input.trust_predictor);
+        } else {
+          sampleCandidate(n, start.state, start.time_s, start.yaw_rad,
+                          config_.selection.trust_sample_dt_s, &candidate_);
+          trust = input.trust_predictor->predictAverageTrust(candidate_);
+        }
         const double cost =
             distance_cost_[static_cast<size_t>(n)] - wT * (std::isfinite(trust) ? trust : 0.0);
         selection_cost_[static_cast<size_t>(n)] = cost;
@@ -472,10 +572,11 @@ PlanResult Planner::plan(const PlannerInput& input) {
   status.optimization_ms = nowMs() - t_select;
   status.optimization_cpu_ms = cpuMs() - c_select;
   if (!result.has_trajectory) {
-    if (buildBrake(relaxed, field, &result.trajectory)) {
+    if (buildBrake(relaxed, field, &result.trajectory, &status)) {
       result.has_trajectory = true;
       status.fallback = Fallback::kBrake;
       status.message = best > 0 ? "selected path unsafe, braking" : "no safe candidate, braking";
+      if (status.emergency_brake) status.message += " (emergency: brake below the margin)";
     } else {
       result.trajectory = Trajectory();
       status.error = PlanError::kNoSafeTrajectory;

@@ -1,6 +1,8 @@
 #include <trustfly/planner/safety_check.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace trustfly::planner {
 
@@ -65,11 +67,31 @@ SafetyViolation SafetyChecker::checkSample(const DistanceField& field, const Eig
   if (!field.distance(p_W, &distance_m)) {
     return SafetyViolation::kOutsideMap;
   }
-  const double required_m = is_start ? config_.vehicle_radius_m : requiredClearance();
+  const double required_m = is_start ? config_.vehicle_radius_m : requiredClearanceAfterStart();
   if (!(distance_m >= required_m)) {  // also rejects NaN
     return SafetyViolation::kClearance;
   }
   return SafetyViolation::kNone;
+}
+
+double SafetyChecker::requiredClearanceAfterStart() const {
+  return std::max(config_.vehicle_radius_m, std::min(requiredClearance(), start_distance_m_));
+}
+
+double SafetyChecker::minDistance(const DistanceField& field, const PieceCoeffs& coeffs_W,
+                                  double duration_s) const {
+  constexpr double kNone = -std::numeric_limits<double>::infinity();
+  if (!std::isfinite(duration_s) || duration_s <= 0.0 || !coeffs_W.allFinite()) return kNone;
+  const int steps = std::max(1, static_cast<int>(std::ceil(duration_s / config_.check_dt_s)));
+  double lowest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i <= steps; ++i) {
+    const double t = duration_s * static_cast<double>(i) / static_cast<double>(steps);
+    const Eigen::Vector3d p = coeffs_W * kinematicBasis(t).col(0);
+    double d = 0.0;
+    if (!p.allFinite() || !field.distance(p, &d) || !std::isfinite(d)) return kNone;
+    lowest = std::min(lowest, d);
+  }
+  return lowest;
 }
 
 SafetyViolation SafetyChecker::checkPiece(const DistanceField& field, const PieceCoeffs& coeffs_W,

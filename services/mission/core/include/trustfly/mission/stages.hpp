@@ -93,7 +93,10 @@ struct PlannerStageConfig {
 };
 
 // Forward trust prediction of a candidate (eq. 25) with the trust library, from the state the
-// latest TrustState describes, with S and F evaluated on the candidate's samples.
+// latest TrustState describes, with S and F evaluated on the candidate's samples. Supports the
+// planner's tree form: one trust::predictTrustSegment() per tree edge from the parent node's
+// prediction (kept per node for the cycle), bit-identical to predicting whole candidates.
+// Not thread-safe (one planner per predictor).
 class TrustModelPredictor final : public planner::TrustPredictor {
  public:
   TrustModelPredictor(const trust::TrustConfig& config) : config_(config) {}
@@ -102,11 +105,16 @@ class TrustModelPredictor final : public planner::TrustPredictor {
     field_ = field;
   }
   double predictAverageTrust(const planner::CandidateSamples& samples) const override;
+  bool beginTree(int nodes) const override;
+  double predictNode(int node, int parent,
+                     const planner::CandidateSamples& node_samples) const override;
 
  private:
   trust::TrustConfig config_;
   trust::TrustState start_;
   const DistanceField* field_{nullptr};
+  // Per tree node: the prediction of its root-to-node path (grows to the node budget once).
+  mutable std::vector<trust::TrustPrediction> nodes_;
 };
 
 enum class CycleResult : std::uint8_t {

@@ -49,6 +49,22 @@ class TrustPredictor {
  public:
   virtual ~TrustPredictor();
   virtual double predictAverageTrust(const CandidateSamples& samples) const = 0;
+
+  // Optional tree form (candidates are root-to-node paths of the primitive tree and share their
+  // prefixes): beginTree(N) starts a cycle of N nodes (node 0 = the root, the start state, no
+  // samples) and returns whether the form is supported; then predictNode(node, parent, samples)
+  // continues the parent's prediction with the node's own samples and returns T(xi) of the
+  // whole root-to-node path. Must equal predictAverageTrust() of the concatenated samples. The
+  // planner calls a node only after its parent in the same cycle.
+  virtual bool beginTree(int nodes) const {
+    (void)nodes;
+    return false;
+  }
+  virtual double predictNode(int node, int parent, const CandidateSamples& node_samples) const {
+    (void)node;
+    (void)parent;
+    return predictAverageTrust(node_samples);
+  }
 };
 
 enum class PlannerMode { kTrustAware, kTrustUnaware };
@@ -68,6 +84,9 @@ struct PlannerConfig {
   double max_operator_velocity_mps{2.0};   // |v_x| is clamped to this (SPEC 3.5)
   double human_primitive_duration_s{2.0};  // T_h
   double brake_duration_min_s{0.6};        // shortest braking trajectory tried
+  // Publish the brake with the largest minimum ESDF distance when no brake passes the hard check
+  // (PlannerStatus::emergency_brake); false: publish nothing (the old behaviour).
+  bool emergency_brake{true};
   SafetyConfig safety;
   TreeConfig tree;
   SelectionConfig selection;
@@ -137,6 +156,11 @@ struct PlannerStatus {
   double lambda_obstacle{0.0};
   bool start_snap_released{false};  // tree rebuilt with zero start snap (see plan())
   Fallback fallback{Fallback::kNone};
+  // The brake published failed the hard check (start already inside the margin, or an obstacle
+  // newly seen inside the stopping distance): it is the brake with the largest minimum ESDF
+  // distance, published anyway because keeping the old plan would fly into what was just seen.
+  bool emergency_brake{false};
+  double brake_min_distance_m{0.0};  // smallest ESDF distance along the published brake [m]
   SafetyViolation rejected_because{SafetyViolation::kNone};  // why the previous stage failed
   PlanError error{PlanError::kOk};
   std::string message;
@@ -168,10 +192,19 @@ class Planner {
  private:
   void sampleCandidate(int node, const FlatOutput& start, double start_time_s, double start_yaw,
                        double dt_s, CandidateSamples* samples);
+  // Samples k = first_k..last_k (t = k dt on the path) that fall in tree node `node`, whose
+  // primitive starts at path time piece_start_s. Shared by whole-candidate and per-node sampling
+  // so both give the same samples.
+  void appendNodeSamples(int node, double piece_start_s, int first_k, int last_k, double dt_s,
+                         CandidateSamples* samples) const;
+  // T(xi) of candidate `node` through the predictor's tree form: its ancestors' edges are
+  // predicted once per cycle (memo in tree_trust_done_).
+  double treeTrust(int node, double dt_s, const TrustPredictor& predictor);
   bool buildPrimitivePath(int node, double start_time_s, Trajectory* out);
   bool optimizePath(int node, const StartState& start, const DistanceField& field,
                     const TrustWeights& lambda, PlanResult* result);
-  bool buildBrake(const StartState& start, const DistanceField& field, Trajectory* out);
+  bool buildBrake(const StartState& start, const DistanceField& field, Trajectory* out,
+                  PlannerStatus* status);
 
   PlannerConfig config_;
   PrimitiveTree tree_;
@@ -190,6 +223,12 @@ class Planner {
   std::vector<int> order_;
   std::vector<int> chain_;
   CandidateSamples candidate_;
+  // Tree form of the trust prediction, per node: done this cycle, path time at its end, last
+  // trust sample index k on its path, and its T(xi).
+  std::vector<char> tree_trust_done_;
+  std::vector<double> tree_end_s_;
+  std::vector<int> tree_last_k_;
+  std::vector<double> tree_trust_;
 };
 
 }  // namespace trustfly::planner

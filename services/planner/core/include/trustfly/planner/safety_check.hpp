@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 
+#include <limits>
+
 namespace trustfly::planner {
 
 struct SafetyConfig {
@@ -41,6 +43,20 @@ class SafetyChecker {
   // Centre of the local map range (the planning start position), world frame.
   void setLocalMapCenter(const Eigen::Vector3d& center_W) { center_W_ = center_W; }
 
+  // ESDF distance [m] at the planning start, set once per cycle. A start already inside the
+  // margin (radius <= d_start < radius + margin) would otherwise fail every candidate at its
+  // second sample, leaving the vehicle parked against a tree: later samples then need
+  // max(radius, min(radius + margin, d_start)), i.e. a plan may not get closer than where it
+  // starts (escape and tangential moves pass; approaching does not). +inf (the default): the
+  // full radius + margin everywhere.
+  void setStartDistance(double distance_m) { start_distance_m_ = distance_m; }
+  double requiredClearanceAfterStart() const;
+
+  // Smallest ESDF distance [m] over the samples of a piece (every check_dt_s and its end);
+  // -inf when a sample has no field answer or is non-finite. Used to rank emergency brakes.
+  double minDistance(const DistanceField& field, const PieceCoeffs& coeffs_W,
+                     double duration_s) const;
+
   // One sample: position..jerk, world frame. Never throws. `is_start` marks the planning start
   // state, which is where the vehicle already is: it only needs clearance >= the radius (the
   // margin covers the gap between samples, and the start generally lies between two samples of
@@ -60,6 +76,7 @@ class SafetyChecker {
 
  private:
   SafetyConfig config_;
+  double start_distance_m_{std::numeric_limits<double>::infinity()};
   Eigen::Vector3d center_W_{Eigen::Vector3d::Zero()};
 };
 

@@ -25,6 +25,7 @@
 
 #include "trustfly/common/config.hpp"
 #include "trustfly/common/distance_field.hpp"
+#include "trustfly/common/esdf_view.hpp"
 
 namespace trustfly::trust {
 
@@ -210,14 +211,32 @@ double predictAverageTrust(const TrustConfig& config, const TrustState& start, c
                            const double* visibility, int n, TrustState* end_state = nullptr);
 
 // Segment form of the forward prediction, for tree-structured candidates (root-to-node paths
-// of the planner share their prefixes): run each tree edge once from its parent's end state and
-// add up. For a path made of segments s_1..s_m, T(ξ) = Σ trust_sum / Σ samples, equal to
-// predictAverageTrust over the concatenated samples up to rounding of the sum (~1e-16).
+// of the planner share their prefixes): each tree edge is run once, continuing its parent's
+// prediction, so every node holds the prediction of its whole root-to-node path. The sum is
+// continued in sample order, hence for a path made of segments s_1..s_m
+//   chained.trust_sum / chained.samples == predictAverageTrust(concatenated samples)
+// bit for bit, and chained.end equals the whole-path end state (tested).
 struct TrustPrediction {
-  double trust_sum = 0.0;  // Σ_j T(t_j) over the segment's samples
-  int samples = 0;         // n
-  TrustState end;          // state after the segment's last sample (start state if n = 0)
+  double trust_sum = 0.0;  // Σ_j T(t_j) over all samples from the start state
+  int samples = 0;         // their number
+  TrustState end;          // state after the last sample (the start state if none)
+  // T(ξ) of eq. (25): the average trust over the samples; end.trust when there are none.
+  double averageTrust() const {
+    return samples > 0 ? trust_sum / static_cast<double>(samples) : end.trust;
+  }
 };
+// The empty prediction at `start` (the root of a tree).
+inline TrustPrediction startPrediction(const TrustState& start) {
+  TrustPrediction p;
+  p.end = start;
+  return p;
+}
+// Continues `parent` with n more samples into *out (out may alias parent). No allocation.
+void predictTrustSegment(const TrustConfig& config, const TrustPrediction& parent,
+                         const Eigen::Vector3d* positions_W, const Eigen::Vector3d* velocities_W,
+                         const double* yaws_rad, int n, const DistanceField& field,
+                         TrustPrediction* out);
+// Same from a bare state (= startPrediction(start)).
 void predictTrustSegment(const TrustConfig& config, const TrustState& start,
                          const Eigen::Vector3d* positions_W, const Eigen::Vector3d* velocities_W,
                          const double* yaws_rad, int n, const DistanceField& field,
@@ -226,8 +245,10 @@ void predictTrustSegment(const TrustConfig& config, const TrustState& start,
 // Inlined variants of visibilityFactor / sampleFactors / predictAverageTrust for a concrete
 // field type (defined in trust_model_impl.hpp, included below). Same results as the
 // DistanceField versions (which are these, instantiated with DistanceField); with a `final`
-// Field class the compiler devirtualises and inlines the 1 + N queries per sample, which is
-// where the prediction spends its time.
+// Field class the compiler devirtualises and inlines the 1 + N queries per sample. For
+// EsdfView (the published local ESDF) the visibility runs a dense-grid kernel with bit-identical
+// results (see trust_model_impl.hpp); the DistanceField entry points above detect an EsdfView
+// at run time (one dynamic_cast per call) and take that path too.
 template <class Field>
 double visibilityFactorWith(const TrustConfig& config, const Eigen::Vector3d& position_W,
                             double yaw_rad, const Field& field,
@@ -238,7 +259,7 @@ std::optional<SampleFactors> sampleFactorsWith(const TrustConfig& config,
                                                const Eigen::Vector3d& velocity_W, double yaw_rad,
                                                const Field& field);
 template <class Field>
-void predictTrustSegmentWith(const TrustConfig& config, const TrustState& start,
+void predictTrustSegmentWith(const TrustConfig& config, const TrustPrediction& parent,
                              const Eigen::Vector3d* positions_W,
                              const Eigen::Vector3d* velocities_W, const double* yaws_rad, int n,
                              const Field& field, TrustPrediction* out);
