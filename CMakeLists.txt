@@ -5,6 +5,7 @@ project(trustfly VERSION 0.1.0 LANGUAGES C CXX)
 option(TRUSTFLY_BUILD_DDS "Build the IDL types, the DDS layer, the services and DDS tests" ON)
 option(TRUSTFLY_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 set(TRUSTFLY_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. 'address,undefined'")
+option(TRUSTFLY_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; use a separate build tree)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

@@ -1,8 +1,16 @@
 # cmake -DFASTDDSGEN=... -DGEN_DIR=... -DINCLUDE_DIR=... -DLIST_FILE=files.txt -DLOG=... -P RunFastddsgen.cmake
 # One fastddsgen invocation for every file (one JVM start), then a check that every declared
 # output is complete: fastddsgen 2.3 has been seen to leave an included type's files empty or
-# missing when it processes many files at once. Files that fail the check are generated again,
+# missing (most likely the shared-tmpdir race below, which is now avoided; the check stays). Files that fail the check are generated again,
 # one by one; the build fails if they are still incomplete.
+# fastddsgen writes intermediate files under java.io.tmpdir (/tmp) by name, so two builds
+# generating at the same time (two build trees, two users) overwrite each other's output: one
+# tree then gets the other's files (seen with several build trees on one machine). Each build
+# tree gets its own temporary folder.
+set(_java_tmp ${GEN_DIR}/.fastddsgen-tmp)
+file(MAKE_DIRECTORY ${_java_tmp})
+set(ENV{JAVA_TOOL_OPTIONS} "$ENV{JAVA_TOOL_OPTIONS} -Djava.io.tmpdir=${_java_tmp}")
+
 function(run_gen files)
   execute_process(COMMAND ${FASTDDSGEN} -replace -typeros2 -cs -d ${GEN_DIR} -I ${INCLUDE_DIR} ${files}
                   OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE rc)

@@ -15,6 +15,14 @@ if(TRUSTFLY_SANITIZE)
   target_link_options(trustfly_options INTERFACE -fsanitize=${TRUSTFLY_SANITIZE})
 endif()
 
+if(TRUSTFLY_FUZZ)
+  # tests/fuzz: every project library gets libFuzzer's coverage feedback and ASan + UBSan (the
+  # fuzz targets themselves link -fsanitize=fuzzer). Clang only, in its own build tree.
+  target_compile_options(trustfly_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                                                    -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(trustfly_options INTERFACE -fsanitize=address,undefined)
+endif()
+
 # trustfly_add_gtest(NAME name SOURCES a.cpp b.cpp LIBS lib... LABELS unit|integration|system
 #                    [TIMEOUT seconds] [DDS])
 # One executable per test file group; every GoogleTest case becomes its own CTest test carrying

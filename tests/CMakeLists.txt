@@ -7,11 +7,20 @@ foreach(kind unit integration system)
       get_filename_component(_name ${_dir} NAME)
       # Tests of a component folder are built only when that component is (TRUSTFLY_COMPONENTS).
       set(_enabled FALSE)
-      if(_name STREQUAL "common" OR _name STREQUAL "idl" OR _name STREQUAL "report" OR _name STREQUAL "ros2_msgs")
+      if(_name STREQUAL "common" OR _name STREQUAL "idl" OR _name STREQUAL "report" OR _name STREQUAL "ros2_msgs" OR
+         _name STREQUAL "supervisor")
         set(_enabled TRUE)
       elseif(_name STREQUAL "dds" OR _name STREQUAL "loopback" OR _name STREQUAL "cyclone_dds" OR
-             _name STREQUAL "mission_dds")
+             _name STREQUAL "mission_dds" OR _name STREQUAL "security" OR _name STREQUAL "faults")
         set(_enabled ${TRUSTFLY_BUILD_DDS})
+      elseif(_name STREQUAL "bad_input")
+        # Starts every service executable: needs all of them.
+        set(_enabled ${TRUSTFLY_BUILD_DDS})
+        foreach(_service sim perception trust planner operator)
+          if(NOT "services/${_service}" IN_LIST TRUSTFLY_COMPONENTS)
+            set(_enabled FALSE)
+          endif()
+        endforeach()
       elseif(_name MATCHES "_dds$")
         # <service>_dds: the DDS tests of a service node, built with that service.
         string(REGEX REPLACE "_dds$" "" _service ${_name})
@@ -33,3 +42,11 @@ foreach(kind unit integration system)
     endif()
   endforeach()
 endforeach()
+
+# libFuzzer targets (clang only, separate build tree: see tests/fuzz/CMakeLists.txt).
+if(TRUSTFLY_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+if(TRUSTFLY_BUILD_DDS)  # label container (podman, root)
+  add_subdirectory(container)
+endif()

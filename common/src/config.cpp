@@ -158,6 +158,12 @@ void ConfigReader::finish() const {
   }
   std::string unknown;
   for (const auto& kv : node_) {
+    if (!kv.first.IsScalar()) {
+      // A complex key ({[1, 2]: 3}): as<std::string>() would throw YAML::BadConversion
+      // (found by tests/fuzz/fuzz_config).
+      throw ConfigError((path_.empty() ? std::string("<root>") : path_) +
+                        ": a key is a list or a map, not a name");
+    }
     const std::string key = kv.first.as<std::string>();
     if (used_.count(key) == 0) {
       unknown += (unknown.empty() ? "" : ", ") + fullKey(key);

@@ -13,6 +13,8 @@
                         with multicast discovery on every interface, plus shared memory.
     trustfly_bench_shm / trustfly_bench_udp   single-transport participants for the data-plane
                         benchmark's "SHM copy" and "UDP loopback" modes (both localhost-only).
+  DDS Security (docs/security.md) is not a profile: TRUSTFLY_DDS_SECURITY_DIR makes the participant
+  factory add the dds.sec.* properties to whichever profile is chosen; the transports stay these.
 
   Intents (timing fitted to the 20 Hz planning loop; deadlines are wall-clock, so they are generous
   enough for lockstep runs slower than real time and only reported, never enforced):

@@ -1,8 +1,22 @@
 #include "trustfly/dds/convert.hpp"
 
 #include <cmath>
+#include <cstdint>
 
 namespace trustfly::dds {
+
+namespace {
+
+bool fail(std::string* why, const char* reason) {
+  if (why != nullptr) *why = reason;
+  return false;
+}
+
+bool finite(double v) { return std::isfinite(v); }
+
+}  // namespace
+
+bool validStamp(const builtin_interfaces::msg::Time& t) { return t.nanosec() < 1000000000u; }
 
 builtin_interfaces::msg::Time timeToMsg(double t_s) {
   builtin_interfaces::msg::Time t;
@@ -48,6 +62,9 @@ void toMsg(const VehicleStateSample& in, trustfly_msgs::msg::VehicleState* out) 
 
 bool fromMsg(const trustfly_msgs::msg::VehicleState& in, VehicleStateSample* out,
              std::string* why) {
+  if (!validStamp(in.stamp())) {
+    return fail(why, "vehicle state stamp nanosec is not below 1e9");
+  }
   VehicleStateSample v;
   v.time_s = timeFromMsg(in.stamp());
   v.sequence = in.sequence_number();
@@ -98,6 +115,13 @@ void toMsg(const Trajectory& in, std::uint8_t kind, std::uint64_t sequence,
 }
 
 bool fromMsg(const trustfly_msgs::msg::Trajectory& in, Trajectory* out, std::string* why) {
+  if (!validStamp(in.stamp())) {
+    return fail(why, "trajectory stamp nanosec is not below 1e9");
+  }
+  if (!(in.start_time_s() >= 0.0)) {
+    // Sim time starts at 0: a negative (or NaN) start lies before any present.
+    return fail(why, "trajectory start time is negative or not finite");
+  }
   const auto& durations = in.durations_s();
   const auto& coeffs = in.coefficients();
   const size_t pieces = durations.size();
@@ -125,6 +149,125 @@ bool fromMsg(const trustfly_msgs::msg::Trajectory& in, Trajectory* out, std::str
     return false;
   }
   *out = std::move(t);
+  return true;
+}
+
+bool validateOperatorInput(const trustfly_msgs::msg::OperatorInput& m,
+                           const OperatorInputLimits& limits, std::string* why) {
+  namespace C = trustfly_msgs::msg::OperatorInput_Constants;
+  if (!validStamp(m.stamp())) {
+    return fail(why, "operator input stamp nanosec is not below 1e9");
+  }
+  if (m.source() > C::SOURCE_ROS2) {
+    return fail(why, "operator input has an unknown source");
+  }
+  const double vx = m.forward_velocity_mps(), w = m.yaw_rate_radps(),
+               vz = m.vertical_velocity_mps();
+  if (!finite(vx) || !finite(w) || !finite(vz)) {
+    return fail(why, "operator input has a non-finite command");
+  }
+  constexpr double kTol = 1e-9;
+  if (vx < limits.min_forward_mps - kTol || vx > limits.max_forward_mps + kTol) {
+    return fail(why, "operator input forward_velocity_mps is out of range");
+  }
+  if (std::abs(w) > limits.max_yaw_rate_radps + kTol) {
+    return fail(why, "operator input yaw_rate_radps is out of range");
+  }
+  if (std::abs(vz) > limits.max_vertical_mps + kTol) {
+    return fail(why, "operator input vertical_velocity_mps is out of range");
+  }
+  return true;
+}
+
+bool validateTrustState(const trustfly_msgs::msg::TrustState& m, std::size_t max_since_update,
+                        std::string* why) {
+  if (!validStamp(m.stamp())) {
+    return fail(why, "trust state stamp nanosec is not below 1e9");
+  }
+  const auto& safety = m.safety_since_update();
+  const auto& visibility = m.visibility_since_update();
+  if (safety.size() != visibility.size()) {
+    return fail(why, "trust state *_since_update lengths differ");
+  }
+  if (safety.size() > max_since_update) {
+    return fail(why, "trust state *_since_update is longer than the trust window");
+  }
+  const double values[] = {m.trust(), m.safety(), m.visibility(), m.performance_safety(),
+                           m.performance_visibility(), m.performance(), m.capability(),
+                           m.alpha_star()};
+  for (double v : values) {
+    if (!finite(v)) return fail(why, "trust state has a non-finite field");
+  }
+  for (std::size_t i = 0; i < safety.size(); ++i) {
+    if (!finite(safety[i]) || !finite(visibility[i])) {
+      return fail(why, "trust state has a non-finite *_since_update sample");
+    }
+  }
+  return true;
+}
+
+bool validateLocalEsdf(const trustfly_msgs::msg::LocalEsdf& m, std::string* why) {
+  constexpr std::uint64_t kCapacity = trustfly_msgs::msg::LocalEsdf_Constants::CAPACITY;
+  if (m.size_x() < 2 || m.size_y() < 2 || m.size_z() < 2) {
+    return fail(why, "local ESDF window size is below 2 voxels");
+  }
+  // Sizes are < 2^32 each, so the product of two fits in 64 bits; check before the third.
+  const std::uint64_t xy = static_cast<std::uint64_t>(m.size_x()) * m.size_y();
+  if (xy > kCapacity || xy * m.size_z() > kCapacity || xy * m.size_z() > m.distance_m().size()) {
+    return fail(why, "local ESDF size_x * size_y * size_z exceeds CAPACITY");
+  }
+  if (!finite(m.origin_x_m()) || !finite(m.origin_y_m()) || !finite(m.origin_z_m())) {
+    return fail(why, "local ESDF origin is not finite");
+  }
+  if (!finite(m.resolution_m()) || !(m.resolution_m() > 0.0)) {
+    return fail(why, "local ESDF resolution_m is not finite and > 0");
+  }
+  if (!validStamp(m.stamp())) {
+    return fail(why, "local ESDF stamp nanosec is not below 1e9");
+  }
+  const float* d = m.distance_m().data();
+  const std::size_t n = static_cast<std::size_t>(xy * m.size_z());
+  bool non_finite = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    non_finite |= !std::isfinite(d[i]);  // no early exit: a branch-free scan of the used voxels
+  }
+  if (non_finite) {
+    return fail(why, "local ESDF has a non-finite distance");
+  }
+  return true;
+}
+
+bool validatePointCloud(const trustfly_msgs::msg::PointCloud& m, std::string* why) {
+  if (m.point_count() > trustfly_msgs::msg::PointCloud_Constants::CAPACITY ||
+      static_cast<std::size_t>(m.point_count()) * 3 > m.points_m().size()) {
+    if (why != nullptr) {
+      *why = "point_count " + std::to_string(m.point_count()) + " exceeds the capacity " +
+             std::to_string(trustfly_msgs::msg::PointCloud_Constants::CAPACITY);
+    }
+    return false;
+  }
+  if (!validStamp(m.stamp())) {
+    return fail(why, "stamp nanosec out of range");
+  }
+  return true;
+}
+
+bool validatePlannerStatus(const trustfly_msgs::msg::PlannerStatus& s, std::string* why) {
+  if (!validStamp(s.stamp())) {
+    return fail(why, "planner status stamp nanosec is not below 1e9");
+  }
+  if (s.result() > trustfly_msgs::msg::PlannerStatus_Constants::RESULT_NO_STATE) {
+    return fail(why, "planner status has an unknown result code");
+  }
+  const double values[] = {s.trust_used(), s.total_ms(), s.lambda_t(), s.lambda_o(),
+                           s.command_forward_velocity_mps(), s.command_yaw_rate_radps(),
+                           s.command_vertical_velocity_mps()};
+  for (double v : values) {
+    if (!finite(v)) return fail(why, "planner status has a non-finite field");
+  }
+  if (s.total_ms() < 0.0) {
+    return fail(why, "planner status has a negative cycle time");
+  }
   return true;
 }
 

@@ -5,6 +5,7 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <set>
 
@@ -21,6 +22,87 @@ namespace {
 std::string env(const char* name) {
   const char* v = std::getenv(name);
   return v == nullptr ? std::string() : std::string(v);
+}
+
+}  // namespace
+
+std::string identityFromParticipantName(const std::string& participant_name) {
+  for (const char* prefix : {"trustfly-", "trustfly_"}) {
+    const std::string p(prefix);
+    if (participant_name.size() > p.size() && participant_name.compare(0, p.size(), p) == 0) {
+      return participant_name.substr(p.size());
+    }
+  }
+  return {};
+}
+
+SecurityFiles securityFiles(const std::string& security_dir, const std::string& identity,
+                            const std::string& participant_name) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path dir = fs::absolute(security_dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    throw DdsConfigError("DDS Security folder '" + security_dir +
+                   "' does not exist (TRUSTFLY_DDS_SECURITY_DIR; make it with "
+                   "orchestration/security/make_security.sh)");
+  }
+  SecurityFiles f;
+  f.identity = !identity.empty() ? identity : env("TRUSTFLY_DDS_IDENTITY");
+  if (f.identity.empty()) {
+    f.identity = identityFromParticipantName(participant_name);
+  }
+  if (f.identity.empty()) {
+    throw DdsConfigError("DDS Security is on (" + dir.string() + ") but participant '" +
+                   participant_name +
+                   "' has no identity: set TRUSTFLY_DDS_IDENTITY or name it trustfly-<identity>");
+  }
+  if (f.identity.find('/') != std::string::npos || f.identity == "." || f.identity == ".." ||
+      !fs::is_directory(dir / f.identity)) {
+    std::string known;
+    for (const auto& entry : fs::directory_iterator(dir, ec)) {
+      if (entry.is_directory() && fs::exists(entry.path() / "cert.pem")) {
+        known += (known.empty() ? "" : ", ") + entry.path().filename().string();
+      }
+    }
+    throw DdsConfigError("unknown DDS Security identity '" + f.identity + "': no folder " +
+                   (dir / f.identity).string() + " (known: " + (known.empty() ? "none" : known) +
+                   ")");
+  }
+  const fs::path id = dir / f.identity;
+  const auto need = [&](const char* name) {
+    const fs::path p = id / name;
+    if (!fs::is_regular_file(p)) {
+      throw DdsConfigError("DDS Security file missing: " + p.string() + " (identity '" + f.identity +
+                     "')");
+    }
+    return p.string();
+  };
+  f.identity_ca = need("identity_ca.cert.pem");
+  f.certificate = need("cert.pem");
+  f.private_key = need("key.pem");
+  f.permissions_ca = need("permissions_ca.cert.pem");
+  f.governance = need("governance.p7s");
+  f.permissions = need("permissions.p7s");
+  return f;
+}
+
+namespace {
+
+// The Fast DDS built-in security plugins, configured by participant properties (file: URIs).
+void addSecurityProperties(fdds::DomainParticipantQos& qos, const SecurityFiles& f) {
+  auto& props = qos.properties().properties();
+  const auto add = [&](const std::string& name, const std::string& value) {
+    props.emplace_back(name, value);
+  };
+  add("dds.sec.auth.plugin", "builtin.PKI-DH");
+  add("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + f.identity_ca);
+  add("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + f.certificate);
+  add("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + f.private_key);
+  add("dds.sec.access.plugin", "builtin.Access-Permissions");
+  add("dds.sec.access.builtin.Access-Permissions.permissions_ca", "file://" + f.permissions_ca);
+  add("dds.sec.access.builtin.Access-Permissions.governance", "file://" + f.governance);
+  add("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + f.permissions);
+  add("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
 }
 
 }  // namespace
@@ -45,7 +127,7 @@ std::string participantProfileFromEnvironment() {
     return "trustfly_multihost";
   }
   if (!network.empty() && network != "localhost") {
-    throw DdsError("TRUSTFLY_DDS_NETWORK='" + network + "' is not one of {localhost, multihost}");
+    throw DdsConfigError("TRUSTFLY_DDS_NETWORK='" + network + "' is not one of {localhost, multihost}");
   }
   return "trustfly_localhost";
 }
@@ -59,7 +141,7 @@ void loadProfiles(const std::string& path) {
   }
   if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(path) !=
       ReturnCode_t::RETCODE_OK) {
-    throw DdsError("cannot load QoS profiles file '" + path + "' (missing or malformed XML)");
+    throw DdsConfigError("cannot load QoS profiles file '" + path + "' (missing or malformed XML)");
   }
   loaded.insert(path);
 }
@@ -76,7 +158,7 @@ Participant::Participant(const ParticipantOptions& options) {
     char* end = nullptr;
     const long v = std::strtol(d.c_str(), &end, 10);
     if (end == d.c_str() || *end != '\0' || v < 0 || v > 232) {
-      throw DdsError("ROS_DOMAIN_ID='" + d + "' is not an integer in [0, 232]");
+      throw DdsConfigError("ROS_DOMAIN_ID='" + d + "' is not an integer in [0, 232]");
     }
     domain_id_ = static_cast<int>(v);
   }
@@ -85,13 +167,26 @@ Participant::Participant(const ParticipantOptions& options) {
   fdds::DomainParticipantQos qos;
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   if (factory->get_participant_qos_from_profile(profile_, qos) != ReturnCode_t::RETCODE_OK) {
-    throw DdsError("unknown QoS profile '" + profile_ + "' in " + profiles_file_);
+    throw DdsConfigError("unknown QoS profile '" + profile_ + "' in " + profiles_file_);
   }
   qos.name(options.name);
+  const std::string security_dir =
+      options.security_dir.empty() ? env("TRUSTFLY_DDS_SECURITY_DIR") : options.security_dir;
+  if (!security_dir.empty()) {
+    const SecurityFiles files = securityFiles(security_dir, options.security_identity, options.name);
+    addSecurityProperties(qos, files);  // properties only: the profile's transports stay
+    security_identity_ = files.identity;
+    std::cerr << "trustfly: DDS Security on for '" << options.name << "': identity '"
+              << files.identity << "' (" << security_dir << ")\n";
+  }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id_), qos);
   if (participant_ == nullptr) {
     throw DdsError("cannot create DDS participant (profile '" + profile_ + "', domain " +
-                   std::to_string(domain_id_) + ")");
+                   std::to_string(domain_id_) + ")" +
+                   (security_identity_.empty()
+                        ? std::string()
+                        : ": DDS Security identity '" + security_identity_ + "' in " +
+                              security_dir + " was refused (see the Fast DDS error above)"));
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -136,7 +231,7 @@ fdds::Topic* Participant::topic(const std::string& dds_name, fdds::TopicDataType
 fdds::DataWriterQos Participant::writerQos(const std::string& profile) const {
   fdds::DataWriterQos qos;
   if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
-    throw DdsError("unknown QoS profile '" + profile + "' in " + profiles_file_);
+    throw DdsConfigError("unknown QoS profile '" + profile + "' in " + profiles_file_);
   }
   return qos;
 }
@@ -144,7 +239,7 @@ fdds::DataWriterQos Participant::writerQos(const std::string& profile) const {
 fdds::DataReaderQos Participant::readerQos(const std::string& profile) const {
   fdds::DataReaderQos qos;
   if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
-    throw DdsError("unknown QoS profile '" + profile + "' in " + profiles_file_);
+    throw DdsConfigError("unknown QoS profile '" + profile + "' in " + profiles_file_);
   }
   return qos;
 }

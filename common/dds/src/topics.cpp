@@ -14,7 +14,8 @@ TopicInfo info(const TopicSpec<PubSubT>& spec) {
 std::vector<TopicInfo> allTopics() {
   using namespace topics;  // NOLINT
   return {info(kClock),        info(kVehicleState), info(kDepthCloud),   info(kCollision),
-          info(kWorld),        info(kLocalEsdf),    info(kOccupancy),    info(kTrustState),
+          info(kWorld),        info(kLocalEsdf),    info(kOccupancy),    info(kCloud),
+          info(kEsdfSlice),    info(kTrustState),
           info(kTrust),        info(kTrajectory),   info(kPlannerStatus), info(kPlannedPath),
           info(kCandidatePaths), info(kOperatorInput), info(kCmdVel),   info(kOdom),
           info(kTf),           info(kForestMarkers)};

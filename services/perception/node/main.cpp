@@ -1,5 +1,6 @@
 // trustfly-perception: depth clouds in, local ESDF + occupied voxels out, OctoMap saved on exit.
 //   trustfly-perception [--config PATH] [--root REPO] [--octomap PATH] [--lockstep]
+//                       [--cloud-period-s S] [--esdf-slice-period-s S]
 //                       [--status-file PATH] [--help]
 // Exit codes (trustfly/common/service.hpp): 0 clean stop, 1 runtime failure (incl. the OctoMap
 // not saved), 2 bad flags or config.
@@ -24,7 +25,8 @@ int main(int argc, char** argv) {
   std::string octomap_path;
   trustfly::perception::PerceptionNodeOptions options;
   service::Flags flags("trustfly-perception",
-                       "[--config PATH] [--root REPO] [--octomap PATH] [--lockstep]");
+                       "[--config PATH] [--root REPO] [--octomap PATH] [--lockstep]\n"
+                       "                    [--cloud-period-s S] [--esdf-slice-period-s S]");
   flags.value("--config", "PATH",
               std::string("perception config (default: from --root, i.e. ") +
                   TRUSTFLY_PERCEPTION_DEFAULT_CONFIG + ")",
@@ -34,6 +36,17 @@ int main(int argc, char** argv) {
   flags.value("--octomap", "PATH",
               "save the global OctoMap (.bt) here on exit (overrides the config)",
               [&](const std::string& v) { octomap_path = v; });
+  constexpr double kMaxPeriod_s = 3600.0;
+  flags.value("--cloud-period-s", "S",
+              "display period of /trustfly/cloud [s, sim time] (default 0.2; 0: every cloud)",
+              [&](const std::string& v) {
+                options.cloud_display_period_s = service::parseNumber(v, 0.0, kMaxPeriod_s);
+              });
+  flags.value("--esdf-slice-period-s", "S",
+              "display period of /trustfly/esdf_slice [s, sim time] (default 0.2; 0: every ESDF)",
+              [&](const std::string& v) {
+                options.esdf_slice_period_s = service::parseNumber(v, 0.0, kMaxPeriod_s);
+              });
   flags.flag("--lockstep", "accepted for launch files; the node is purely reactive",
              [&] { options.lockstep = true; });
   if (const auto rc = flags.parse(argc, argv)) return *rc;
@@ -90,6 +103,9 @@ int main(int argc, char** argv) {
   } catch (const trustfly::ConfigError& e) {
     std::fprintf(stderr, "trustfly-perception: config error: %s\n", e.what());
     return 2;
+  } catch (const trustfly::dds::DdsConfigError& e) {
+    std::fprintf(stderr, "trustfly-perception: config error: %s\n", e.what());
+    return 2;  // an unknown QoS profile, bad ROS_DOMAIN_ID, ...: configuration
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trustfly-perception: %s\n", e.what());
     return 1;

@@ -40,6 +40,8 @@ PerceptionNode::PerceptionNode(dds::Participant& participant,
       stage_(options.config.local_map),
       esdf_writer_(participant, dds::topics::kLocalEsdf),
       occupancy_writer_(participant, dds::topics::kOccupancy),
+      cloud_writer_(participant, dds::topics::kCloud),
+      esdf_slice_writer_(participant, dds::topics::kEsdfSlice),
       cloud_reader_(participant, dds::topics::kDepthCloud) {
   occupancy_msg_.header().frame_id("map");
   occupancy_msg_.height(1);
@@ -48,6 +50,22 @@ PerceptionNode::PerceptionNode(dds::Participant& participant,
   occupancy_msg_.point_step(12);
   occupancy_msg_.is_dense(true);
   occupied_.reserve(4096);
+  // The depth cloud is already in the world frame (the simulator's PointCloud.points_m).
+  cloud_msg_ = occupancy_msg_;
+  // ESDF slice: voxel centres (x, y, z) and intensity = signed distance [m].
+  slice_msg_.header().frame_id("map");
+  slice_msg_.height(1);
+  slice_msg_.fields({floatField("x", 0), floatField("y", 4), floatField("z", 8),
+                     floatField("intensity", 12)});
+  slice_msg_.is_bigendian(false);
+  slice_msg_.point_step(16);
+  slice_msg_.is_dense(true);
+}
+
+bool PerceptionNode::displayDue(bool have, double last_s, double now_s, double period_s) {
+  // 1 us of slack: 20 Hz stamps (multiples of 0.05 s in binary) must make a 0.2 s period every
+  // 4th cloud, not every 5th.
+  return !have || now_s - last_s >= period_s - 1e-6;
 }
 
 PerceptionNode::~PerceptionNode() { stop(); }
@@ -103,14 +121,11 @@ void PerceptionNode::processCloud(const CloudMsg& cloud) {
   };
   const std::uint64_t sequence = cloud.sequence_number();
   const std::size_t num_points = cloud.point_count();
-  if (num_points > kCloudCapacity) {
-    // Never passed on: the points would be read past the end of the sample.
-    reject(&counters_.clouds_oversize, "point_count " + std::to_string(num_points) +
-                                           " exceeds the capacity " +
-                                           std::to_string(kCloudCapacity),
-           sequence);
-  } else if (cloud.stamp().nanosec() >= 1000000000u) {
-    reject(&counters_.clouds_bad_stamp, "stamp nanosec out of range", sequence);
+  std::string invalid;
+  if (!dds::validatePointCloud(cloud, &invalid)) {
+    // Never passed on: an oversize cloud's points would be read past the end of the sample.
+    reject(num_points > kCloudCapacity ? &counters_.clouds_oversize : &counters_.clouds_bad_stamp,
+           invalid, sequence);
   } else if (have_sequence_ && sequence <= last_cloud_sequence_) {
     reject(&counters_.clouds_out_of_sequence,
            "sequence not after the last integrated " + std::to_string(last_cloud_sequence_),
@@ -128,6 +143,9 @@ void PerceptionNode::processCloud(const CloudMsg& cloud) {
     } else {
       have_sequence_ = true;
       last_cloud_sequence_ = sequence;
+      const bool slice_due = displayDue(have_slice_display_, last_slice_display_s_, stamp_s,
+                                        options_.esdf_slice_period_s);
+      bool slice_ready = false;
       LocalEsdf* sample = esdf_writer_.loan();
       if (sample == nullptr) {
         ++counters_.esdf_loan_failures;
@@ -151,6 +169,11 @@ void PerceptionNode::processCloud(const CloudMsg& cloud) {
         sample->size_z(static_cast<std::uint32_t>(meta_.size.z()));
         sample->flags(meta_.unknown_as_occupied ? LocalEsdfConstants::FLAG_UNKNOWN_AS_OCCUPIED
                                                 : 0u);
+        if (slice_due) {
+          // The sample is the writer's again after publish(): copy the slice out first.
+          fillEsdfSlice(*sample, sensor_W.z());
+          slice_ready = true;
+        }
         if (esdf_writer_.publish(sample)) {
           ++counters_.esdf_published;
           counters_.last_sequence = sequence;
@@ -168,6 +191,24 @@ void PerceptionNode::processCloud(const CloudMsg& cloud) {
         publishOccupancy(cloud);
         have_display_ = true;
         last_display_s_ = stamp_s;
+      }
+      if (slice_ready) {
+        slice_msg_.header().stamp(cloud.stamp());
+        if (esdf_slice_writer_.write(slice_msg_)) {
+          ++counters_.esdf_slice_published;
+        }
+        have_slice_display_ = true;
+        last_slice_display_s_ = stamp_s;
+      }
+      if (displayDue(have_cloud_display_, last_cloud_display_s_, stamp_s,
+                     options_.cloud_display_period_s)) {
+        fillCloud(cloud);  // still inside the loan window: the points are read in place
+        cloud_msg_.header().stamp(cloud.stamp());
+        if (cloud_writer_.write(cloud_msg_)) {
+          ++counters_.cloud_published;
+        }
+        have_cloud_display_ = true;
+        last_cloud_display_s_ = stamp_s;
       }
     }
   }
@@ -191,6 +232,56 @@ void PerceptionNode::publishOccupancy(const CloudMsg& cloud) {
   }
 }
 
+void PerceptionNode::fillCloud(const CloudMsg& cloud) {
+  const std::size_t n = cloud.point_count();  // <= capacity: checked before integration
+  const float* p = cloud.points_m().data();
+  std::vector<std::uint8_t>& data = cloud_msg_.data();
+  data.resize(n * 12);
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* xyz = p + 3 * i;
+    if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2])) {
+      continue;  // is_dense = true: RViz2 and PCL may rely on it
+    }
+    std::memcpy(data.data() + 12 * kept, xyz, 12);
+    ++kept;
+  }
+  data.resize(kept * 12);
+  cloud_msg_.width(static_cast<std::uint32_t>(kept));
+  cloud_msg_.row_step(static_cast<std::uint32_t>(kept * 12));
+}
+
+void PerceptionNode::fillEsdfSlice(const LocalEsdf& esdf, double z_m) {
+  const long sx = static_cast<long>(esdf.size_x());
+  const long sy = static_cast<long>(esdf.size_y());
+  const long sz = static_cast<long>(esdf.size_z());
+  const double res = esdf.resolution_m();
+  // The voxel layer holding the sensor (origin = centre of voxel 0, x fastest), clamped into
+  // the window; the points carry that layer's centre z, so intensity is the ESDF there exactly.
+  const long iz = std::clamp(std::lround((z_m - esdf.origin_z_m()) / res), 0L, sz - 1);
+  const float z = static_cast<float>(esdf.origin_z_m() + res * static_cast<double>(iz));
+  std::vector<std::uint8_t>& data = slice_msg_.data();
+  data.resize(static_cast<std::size_t>(sx * sy) * 16);
+  std::size_t kept = 0;
+  const float* layer = esdf.distance_m().data() + sx * sy * iz;
+  for (long iy = 0; iy < sy; ++iy) {
+    const float y = static_cast<float>(esdf.origin_y_m() + res * static_cast<double>(iy));
+    for (long ix = 0; ix < sx; ++ix) {
+      const float d = layer[ix + sx * iy];
+      if (!std::isfinite(d)) {
+        continue;
+      }
+      const float x = static_cast<float>(esdf.origin_x_m() + res * static_cast<double>(ix));
+      const float point[4] = {x, y, z, d};
+      std::memcpy(data.data() + 16 * kept, point, 16);
+      ++kept;
+    }
+  }
+  data.resize(kept * 16);
+  slice_msg_.width(static_cast<std::uint32_t>(kept));
+  slice_msg_.row_step(static_cast<std::uint32_t>(kept * 16));
+}
+
 bool PerceptionNode::saveOctomap(const std::string& path, std::string* error) {
   return stage_.mapper().saveOctomap(path, error);
 }
@@ -209,14 +300,14 @@ std::string PerceptionNode::summary() const {
   const PerceptionNodeCounters c = counters();
   const perception::MapperStats m = mapperStats();
   const std::uint64_t integrated = m.clouds_integrated;
-  char line[768];
+  char line[1024];
   std::snprintf(
       line, sizeof(line),
       "clouds_received=%llu integrated=%llu oversize=%llu bad_stamp=%llu "
       "out_of_sequence=%llu rejected_by_mapper=%llu (malformed=%llu oversize=%llu "
       "out_of_order=%llu) points_non_finite_skipped=%llu esdf_published=%llu "
       "last_sequence=%llu esdf_loan_failures=%llu esdf_failures=%llu occupancy_published=%llu "
-      "update_ms_mean=%.2f update_ms_max=%.2f",
+      "update_ms_mean=%.2f update_ms_max=%.2f cloud_published=%llu esdf_slice_published=%llu",
       static_cast<unsigned long long>(c.clouds_received),
       static_cast<unsigned long long>(integrated),
       static_cast<unsigned long long>(c.clouds_oversize),
@@ -232,7 +323,9 @@ std::string PerceptionNode::summary() const {
       static_cast<unsigned long long>(c.esdf_loan_failures),
       static_cast<unsigned long long>(c.esdf_failures),
       static_cast<unsigned long long>(c.occupancy_published),
-      integrated > 0 ? c.update_ms_sum / static_cast<double>(integrated) : 0.0, c.update_ms_max);
+      integrated > 0 ? c.update_ms_sum / static_cast<double>(integrated) : 0.0, c.update_ms_max,
+      static_cast<unsigned long long>(c.cloud_published),
+      static_cast<unsigned long long>(c.esdf_slice_published));
   return line;
 }
 

@@ -2,7 +2,12 @@
 // it integrates the cloud in place (zero-copy, window centred on the sensor) with
 // mission::PerceptionStage, exactly as the batch loop does, and computes the ESDF straight into a
 // loaned LocalEsdf sample published with sequence_number = n and stamp = the cloud's stamp.
-// Occupied voxels go out as sensor_msgs/PointCloud2 at the display period (sim time).
+// For ROS 2 displays (RViz2), all sensor_msgs/PointCloud2 in frame `map`, rate-limited on the
+// clouds' sim-time stamps: occupied voxels (/trustfly/occupancy, the config's display period), the
+// depth cloud itself (/trustfly/cloud: x y z, copied out inside the cloud's loan window) and a
+// horizontal slice of the local ESDF at the sensor's altitude (/trustfly/esdf_slice: x y z
+// intensity, intensity = signed distance [m]; copied from the loaned ESDF sample before it is
+// written).
 //
 // Threading: the DDS listener only counts arrivals (Reader in loaned mode); the work runs on the
 // node's own thread, which takes the loaned clouds and processes them in arrival order.
@@ -26,6 +31,10 @@ namespace trustfly::perception {
 struct PerceptionNodeOptions {
   PerceptionConfig config;
   bool lockstep{false};  // accepted; the node is purely reactive (one ESDF per cloud)
+  // Display periods [s, sim time] of /trustfly/cloud and /trustfly/esdf_slice (0: every cloud;
+  // the clouds arrive at 20 Hz, so 0.2 s is every 4th one).
+  double cloud_display_period_s{0.2};
+  double esdf_slice_period_s{0.2};
 };
 
 // Counters of the node itself; the mapper's own (MapperStats) count what the core rejected.
@@ -39,6 +48,8 @@ struct PerceptionNodeCounters {
   std::uint64_t esdf_loan_failures{0};     // writer pool exhausted: ESDF of that cloud skipped
   std::uint64_t esdf_failures{0};          // computeEsdf() false or write failed
   std::uint64_t occupancy_published{0};
+  std::uint64_t cloud_published{0};        // /trustfly/cloud
+  std::uint64_t esdf_slice_published{0};   // /trustfly/esdf_slice
   std::uint64_t last_sequence{0};          // of the last ESDF published
   double update_ms_max{0.0};               // integrate + ESDF, wall time
   double update_ms_sum{0.0};
@@ -72,12 +83,19 @@ class PerceptionNode {
   void loop();
   void processCloud(const CloudMsg& cloud);
   void publishOccupancy(const CloudMsg& cloud);
+  // Copies the cloud's finite points into cloud_msg_ (inside the loan window).
+  void fillCloud(const CloudMsg& cloud);
+  // Copies the ESDF row at the sensor's altitude (z) into slice_msg_ (before the sample is written).
+  void fillEsdfSlice(const trustfly_msgs::msg::LocalEsdf& esdf, double z_m);
+  static bool displayDue(bool have, double last_s, double now_s, double period_s);
 
   PerceptionNodeOptions options_;
   mission::PerceptionStage stage_;
   mission::EsdfMeta meta_;
   dds::Writer<trustfly_msgs::msg::LocalEsdfPubSubType> esdf_writer_;
   dds::Writer<sensor_msgs::msg::PointCloud2PubSubType> occupancy_writer_;
+  dds::Writer<sensor_msgs::msg::PointCloud2PubSubType> cloud_writer_;
+  dds::Writer<sensor_msgs::msg::PointCloud2PubSubType> esdf_slice_writer_;
   dds::Reader<trustfly_msgs::msg::PointCloudPubSubType> cloud_reader_;
 
   std::vector<Eigen::Vector3f> occupied_;
@@ -86,6 +104,12 @@ class PerceptionNode {
   std::uint64_t last_cloud_sequence_{0};
   bool have_display_{false};
   double last_display_s_{0.0};
+  sensor_msgs::msg::PointCloud2 cloud_msg_;
+  sensor_msgs::msg::PointCloud2 slice_msg_;
+  bool have_cloud_display_{false};
+  double last_cloud_display_s_{0.0};
+  bool have_slice_display_{false};
+  double last_slice_display_s_{0.0};
   std::uint64_t reject_logs_{0};
 
   PerceptionNodeCounters counters_;  // node thread only

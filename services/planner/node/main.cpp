@@ -75,6 +75,9 @@ int main(int argc, char** argv) {
   } catch (const trustfly::ConfigError& e) {
     std::fprintf(stderr, "trustfly-planner: config error: %s\n", e.what());
     return 2;
+  } catch (const trustfly::dds::DdsConfigError& e) {
+    std::fprintf(stderr, "trustfly-planner: config error: %s\n", e.what());
+    return 2;  // an unknown QoS profile, bad ROS_DOMAIN_ID, ...: configuration
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trustfly-planner: %s\n", e.what());
     return 1;

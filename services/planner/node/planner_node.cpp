@@ -17,8 +17,6 @@ using Clock = std::chrono::steady_clock;
 constexpr double kWaitSliceS = 0.05;  // lockstep waits wake up this often to honour stop()
 constexpr std::size_t kKeyedCapacity = 64;  // OperatorInput / TrustState samples kept by sequence
 
-bool finite(double v) { return std::isfinite(v); }
-
 template <typename Map>
 void keepBounded(Map* map) {
   while (map->size() > kKeyedCapacity) {
@@ -287,13 +285,11 @@ PlannerNode::CommandUsed PlannerNode::selectCommand(std::uint64_t n) {
     return last_command_;
   }
   const double vx = m->forward_velocity_mps(), w = m->yaw_rate_radps(), vz = m->vertical_velocity_mps();
-  constexpr double kTol = 1e-9;
-  const bool ok = finite(vx) && finite(w) && finite(vz) &&
-                  vx >= accepted_limits_.min_forward_mps - kTol &&
-                  vx <= accepted_limits_.max_forward_mps + kTol &&
-                  std::abs(w) <= accepted_limits_.max_yaw_rate_radps + kTol &&
-                  std::abs(vz) <= accepted_limits_.max_vertical_mps + kTol;
-  if (!ok) {
+  const dds::OperatorInputLimits limits{accepted_limits_.min_forward_mps,
+                                        accepted_limits_.max_forward_mps,
+                                        accepted_limits_.max_yaw_rate_radps,
+                                        accepted_limits_.max_vertical_mps};
+  if (!dds::validateOperatorInput(*m, limits, nullptr)) {
     std::lock_guard<std::mutex> c(counters_mutex_);
     ++counters_.operator_rejected;
     return last_command_;  // rejected: the previous command holds
@@ -327,17 +323,9 @@ mission::TrustSnapshot PlannerNode::selectTrust(std::uint64_t n) {
   const auto& safety = m->safety_since_update();
   const auto& visibility = m->visibility_since_update();
   const double stamp_s = dds::timeFromMsg(m->stamp());
-  bool ok = safety.size() == visibility.size() &&
-            safety.size() <= static_cast<std::size_t>(trust::kMaxWindowSamples) &&
-            static_cast<int>(safety.size()) <= configs_.trust.window_samples &&
-            m->stamp().nanosec() < 1000000000u && finite(stamp_s) && finite(m->trust()) &&
-            finite(m->safety()) && finite(m->visibility()) && finite(m->performance_safety()) &&
-            finite(m->performance_visibility()) && finite(m->performance()) &&
-            finite(m->capability()) && finite(m->alpha_star());
-  for (std::size_t i = 0; ok && i < safety.size(); ++i) {
-    ok = finite(safety[i]) && finite(visibility[i]);
-  }
-  if (!ok) {
+  const std::size_t window = static_cast<std::size_t>(
+      std::max(0, std::min(trust::kMaxWindowSamples, configs_.trust.window_samples)));
+  if (!dds::validateTrustState(*m, window, nullptr)) {
     std::lock_guard<std::mutex> c(counters_mutex_);
     ++counters_.trust_malformed;
     return last_trust_;
@@ -364,14 +352,12 @@ mission::TrustSnapshot PlannerNode::selectTrust(std::uint64_t n) {
 }
 
 bool PlannerNode::validEsdf(const LocalEsdfMsg& m, EsdfView* view) const {
-  const std::uint64_t voxels = static_cast<std::uint64_t>(m.size_x()) * m.size_y() * m.size_z();
+  // The one LocalEsdf validator (common/dds convert), shared with trustfly-trust.
+  return dds::validateLocalEsdf(m, nullptr) && bindEsdf(m, view);
+}
+
+bool PlannerNode::bindEsdf(const LocalEsdfMsg& m, EsdfView* view) {
   const Eigen::Vector3d origin(m.origin_x_m(), m.origin_y_m(), m.origin_z_m());
-  if (m.size_x() < 2 || m.size_y() < 2 || m.size_z() < 2 ||
-      voxels > trustfly_msgs::msg::LocalEsdf_Constants::CAPACITY || voxels > m.distance_m().size() ||
-      !origin.allFinite() || !finite(m.resolution_m()) || !(m.resolution_m() > 0.0) ||
-      m.stamp().nanosec() >= 1000000000u) {
-    return false;
-  }
   const Eigen::Vector3i size(static_cast<int>(m.size_x()), static_cast<int>(m.size_y()),
                              static_cast<int>(m.size_z()));
   return view->reset(m.distance_m().data(), size, origin, m.resolution_m());
@@ -394,29 +380,47 @@ void PlannerNode::planAndPublish(const VehicleStateSample& state, const CommandU
     // Wait for LocalEsdf(n); plan inside the take so the loaned sample outlives the view.
     const auto deadline = Clock::now() + std::chrono::duration<double>(options_.wait_timeout_s);
     bool timed_out = false;
-    while (!planned && !stop_.load()) {
+    bool overtaken = false;  // a later tick's ESDF came: LocalEsdf(n) will not (one writer)
+    if (held_esdf_ && held_esdf_->sequence_number() < n) {
+      held_esdf_.reset();  // its tick was skipped
+      std::lock_guard<std::mutex> c(counters_mutex_);
+      ++counters_.esdf_dropped;
+    }
+    if (held_esdf_ && held_esdf_->sequence_number() == n) {
+      planWith(state, command, trust, held_esdf_.get());  // kept from an earlier wait (a copy)
+      held_esdf_.reset();
+      planned = true;
+    }
+    while (!planned && !overtaken && !stop_.load()) {
       const std::uint64_t seen = esdf_reader_->received();
-      esdf_reader_->takeLoaned([&](const LocalEsdfMsg& m) {
-        if (planned) {
-          std::lock_guard<std::mutex> c(counters_mutex_);
-          ++counters_.esdf_dropped;  // a second sample in one take (out of order)
-          return;
-        }
-        if (m.sequence_number() != n) {
-          std::lock_guard<std::mutex> c(counters_mutex_);
-          ++counters_.esdf_dropped;  // an older tick's window (or a newer one: no batch equivalent)
-          return;
-        }
+      // One sample per take: once LocalEsdf(n) is planned with, the next tick's ESDF (which
+      // perception may publish as soon as the sim got PlannerStatus(n), i.e. while this loan
+      // is still open) stays in the reader for cycle n + 1.
+      bool took = true;
+      while (!planned && took) took = esdf_reader_->takeOneLoaned([&](const LocalEsdfMsg& m) {
         EsdfView view;
         if (!validEsdf(m, &view)) {
           std::lock_guard<std::mutex> c(counters_mutex_);
           ++counters_.esdf_malformed;
           return;
         }
+        if (m.sequence_number() > n) {
+          // After a lost or repeated tick (e.g. a restarted sim): keep it for its own cycle,
+          // copied (the loan ends here), instead of dropping it and timing out there too.
+          if (!held_esdf_) held_esdf_ = std::make_unique<LocalEsdfMsg>();
+          *held_esdf_ = m;
+          overtaken = true;
+          return;
+        }
+        if (m.sequence_number() < n) {
+          std::lock_guard<std::mutex> c(counters_mutex_);
+          ++counters_.esdf_dropped;  // an older tick's window
+          return;
+        }
         planWith(state, command, trust, &m);
         planned = true;
       });
-      if (planned) break;
+      if (planned || overtaken) break;
       if (Clock::now() >= deadline) {
         timed_out = true;
         break;
@@ -463,7 +467,7 @@ void PlannerNode::planWith(const VehicleStateSample& state, const CommandUsed& c
   EsdfView view;
   const DistanceField* field = nullptr;
   double esdf_stamp_s = 0.0;
-  if (esdf != nullptr && validEsdf(*esdf, &view)) {
+  if (esdf != nullptr && bindEsdf(*esdf, &view)) {  // validated by the caller
     field = &view;
     esdf_stamp_s = dds::timeFromMsg(esdf->stamp());
   }

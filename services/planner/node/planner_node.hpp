@@ -94,7 +94,8 @@ class PlannerNode {
                       const mission::TrustSnapshot& trust);
   void planWith(const VehicleStateSample& state, const CommandUsed& command,
                 const mission::TrustSnapshot& trust, const LocalEsdfMsg* esdf);
-  bool validEsdf(const LocalEsdfMsg& m, EsdfView* view) const;
+  bool validEsdf(const LocalEsdfMsg& m, EsdfView* view) const;  // dds::validateLocalEsdf + bind
+  static bool bindEsdf(const LocalEsdfMsg& m, EsdfView* view);   // view over a valid sample
   void publish(const VehicleStateSample& state, const CommandUsed& command,
                const mission::TrustSnapshot& trust, const mission::CycleOutput& out);
   void publishPath(const Trajectory& trajectory, double stamp_s);
@@ -114,6 +115,8 @@ class PlannerNode {
   std::unique_ptr<dds::Reader<trustfly_msgs::msg::OperatorInputPubSubType>> operator_reader_;
   std::unique_ptr<dds::Reader<trustfly_msgs::msg::TrustStatePubSubType>> trust_reader_;
   std::unique_ptr<dds::Reader<trustfly_msgs::msg::LocalEsdfPubSubType>> esdf_reader_;
+  // Lockstep: a LocalEsdf of a later tick taken while waiting for tick n (cycle thread only).
+  std::unique_ptr<LocalEsdfMsg> held_esdf_;
 
   // Handed over by the DDS callbacks (guarded by mutex_).
   mutable std::mutex mutex_;

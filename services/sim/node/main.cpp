@@ -25,7 +25,8 @@ int main(int argc, char** argv) {
                        "[--forest sparse|medium|dense] [--seed S] [--speed lockstep|realtime|N]\n"
                        "                    [--lockstep] [--timeout-s T] [--out DIR] [--root REPO]\n"
                        "                    [--config SIMULATOR_YAML] [--method NAME] [--pilot N]\n"
-                       "                    [--wait-subscribers K] [--wait-timeout-s W]");
+                       "                    [--wait-subscribers K] [--wait-timeout-s W]\n"
+                       "                    [--checkpoint PATH] [--plan-watchdog-s S]");
   flags.value("--forest", "F", "sparse | medium | dense (default dense)", [&](const std::string& v) {
     trustfly::simulator::parseDensity(v);
     options.id.forest = v;
@@ -38,8 +39,9 @@ int main(int argc, char** argv) {
     trustfly::mission::parseMethod(v);
     options.id.method = v;
   });
-  flags.value("--pilot", "N", "pilot recorded in metrics.json (>= 1)", [&](const std::string& v) {
-    options.id.pilot = static_cast<int>(service::parseInteger(v, 1, 1000000));
+  flags.value("--pilot", "N", "pilot recorded in metrics.json (N of synthetic:N; 0: keyboard, ros2)",
+              [&](const std::string& v) {
+    options.id.pilot = static_cast<int>(service::parseInteger(v, 0, 1000000));
   });
   flags.value("--out", "DIR", "write metrics.json and timeline.csv there on exit",
               [&](const std::string& v) { options.out_dir = v; });
@@ -57,6 +59,14 @@ int main(int argc, char** argv) {
               [&](const std::string& v) {
                 options.lockstep_wait_timeout_s = service::parseNumber(v, 1e-6, kMax);
               });
+  flags.value("--checkpoint", "PATH",
+              "journal the flight there every cycle tick; if PATH holds this flight's journal, "
+              "resume it (a restarted sim continues the flight)",
+              [&](const std::string& v) { options.checkpoint_path = v; });
+  flags.value("--plan-watchdog-s", "S",
+              "brake to a hover when no planner status came for S s of sim time (0: off, "
+              "default 0.5)",
+              [&](const std::string& v) { options.plan_watchdog_s = service::parseNumber(v, 0.0, kMax); });
   flags.flag("--lockstep", "same as --speed lockstep", [&] { options.lockstep = true; });
   flags.value("--speed", "V", "lockstep | realtime | N (N x real time, N > 0)",
               [&](const std::string& v) {
@@ -85,6 +95,11 @@ int main(int argc, char** argv) {
   service::installSignalHandlers();
   try {
     trustfly::sim::SimNode node(configs, options);
+    std::string why;
+    if (!node.openCheckpoint(&why)) {
+      std::fprintf(stderr, "trustfly-sim: checkpoint: %s\n", why.c_str());
+      return 2;
+    }
     service::NodeHooks hooks;
     hooks.run = [&](const std::atomic<bool>& stop) {
       const auto t0 = std::chrono::steady_clock::now();
@@ -109,9 +124,13 @@ int main(int argc, char** argv) {
       service::Health h;
       h.counters = service::countersFromSummary(node.counters().line());
       h.matched = trustfly::dds::matchedEndpoints(node.participant());
+      h.sim_time_s = node.simTime();
       return h;
     };
     return service::runNode(flags, hooks);
+  } catch (const trustfly::dds::DdsConfigError& e) {
+    std::fprintf(stderr, "trustfly-sim: config error: %s\n", e.what());
+    return 2;  // an unknown QoS profile, bad ROS_DOMAIN_ID, ...: configuration
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trustfly-sim: %s\n", e.what());
     return 1;

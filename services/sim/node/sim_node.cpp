@@ -31,17 +31,10 @@ bool announcesTrajectory(std::uint8_t result) {
          result == RESULT_FALLBACK_BRAKE;
 }
 
-// Empty when the status can be recorded; else why not.
+// Empty when the status can be recorded; else why not (dds::validatePlannerStatus).
 std::string statusProblem(const trustfly_msgs::msg::PlannerStatus& s) {
-  if (s.result() > RESULT_NO_STATE) return "planner status has an unknown result code";
-  const double values[] = {s.trust_used(), s.total_ms(), s.lambda_t(), s.lambda_o(),
-                           s.command_forward_velocity_mps(), s.command_yaw_rate_radps(),
-                           s.command_vertical_velocity_mps()};
-  for (double v : values) {
-    if (!std::isfinite(v)) return "planner status has a non-finite field";
-  }
-  if (s.total_ms() < 0.0) return "planner status has a negative cycle time";
-  return {};
+  std::string why;
+  return dds::validatePlannerStatus(s, &why) ? std::string() : why;
 }
 
 bool makeDirs(const std::string& path) {
@@ -54,6 +47,18 @@ bool makeDirs(const std::string& path) {
   }
   struct stat st {};
   return stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+CycleStatus cycleStatusOf(const trustfly_msgs::msg::PlannerStatus& s) {
+  CycleStatus c;
+  c.trust_used = s.trust_used();
+  c.input_count = s.input_count();
+  c.command = {s.command_forward_velocity_mps(), s.command_yaw_rate_radps(),
+               s.command_vertical_velocity_mps()};
+  c.lambda_t = s.lambda_t();
+  c.lambda_o = s.lambda_o();
+  c.total_ms = s.total_ms();
+  return c;
 }
 
 void setPoint(geometry_msgs::msg::Point* p, const Eigen::Vector3d& v) {
@@ -86,7 +91,9 @@ std::string SimCounters::line() const {
     << " trajectories_rejected=" << trajectories_rejected
     << " trajectories_unused=" << trajectories_unused
     << " trajectory_wait_timeouts=" << trajectory_wait_timeouts
-    << " collision_events=" << collision_events;
+    << " collision_events=" << collision_events << " watchdog_brakes=" << watchdog_brakes
+    << " resumed_at_tick=" << resumed_at_tick
+    << " checkpoint_commits=" << checkpoint_commits;
   return s.str();
 }
 
@@ -254,6 +261,7 @@ void SimNode::publishState(const VehicleStateSample& state) {
   const builtin_interfaces::msg::Time stamp = dds::timeToMsg(state.time_s);
   dds::toMsg(state, &state_msg_);
   state_writer_->write(state_msg_);
+  published_time_s_.store(state.time_s);
 
   rosgraph_msgs::msg::Clock clock;
   clock.clock(stamp);
@@ -305,12 +313,16 @@ void SimNode::drainInbox() {
       }
       continue;
     }
+    last_status_time_s_ = sim_.time();  // the planner is alive (even if this one is late)
     const std::uint64_t key = s.planned_from_sequence();
     if (options_.lockstep && key < given_up_before_) {
       ++counters_.statuses_late;
       continue;
     }
-    if (!newest_status_ || key >= newest_status_->planned_from_sequence()) newest_status_ = s;
+    if (!newest_status_ || key >= newest_status_->planned_from_sequence()) {
+      newest_status_ = s;
+      newest_cycle_status_ = cycleStatusOf(s);
+    }
     statuses_[key] = std::move(s);
   }
   for (TrajectoryMsg& t : trajectories) {
@@ -376,6 +388,14 @@ void SimNode::applyTrajectory(const TrajectoryMsg& msg) {
   }
   ++counters_.trajectories_applied;
   last_applied_plan_ = msg.planned_from_sequence();
+  current_plan_ = trajectory;
+  watchdog_cut_ = false;
+  JournalEvent e;
+  e.kind = apply_phase_;
+  e.tick = tick_;
+  e.planned_from = msg.planned_from_sequence();
+  e.trajectory = trajectory;
+  journal_.add(e);
 }
 
 void SimNode::applyArrivedTrajectories() {
@@ -388,6 +408,46 @@ void SimNode::applyArrivedTrajectories() {
   trajectories_.clear();
 }
 
+namespace {
+// `t` flown up to end_s only (end_s inside it): pieces after end_s dropped, the one holding it
+// shortened (pieces are polynomials in their local time, so shortening keeps the path).
+std::optional<Trajectory> truncatedAt(const Trajectory& t, double end_s) {
+  if (!(end_s > t.startTime()) || !(end_s < t.endTime())) return std::nullopt;
+  std::vector<PolynomialPiece> pieces;
+  double piece_start_s = t.startTime();
+  for (const PolynomialPiece& p : t.pieces()) {
+    pieces.push_back(p);
+    if (piece_start_s + p.duration_s >= end_s) {
+      pieces.back().duration_s = end_s - piece_start_s;
+      break;
+    }
+    piece_start_s += p.duration_s;
+  }
+  return Trajectory(t.startTime(), std::move(pieces));
+}
+}  // namespace
+
+void SimNode::checkPlanWatchdog(double now_s) {
+  if (!(options_.plan_watchdog_s > 0.0) || !current_plan_ || watchdog_cut_) return;
+  const double silence_s = now_s - last_status_time_s_;
+  if (silence_s <= options_.plan_watchdog_s) return;
+  // One state tick of the plan is left, then the follower brakes from where the plan is.
+  const std::optional<Trajectory> cut = truncatedAt(*current_plan_, now_s + configs_.loop.state_period_s);
+  watchdog_cut_ = true;
+  if (!cut) return;  // the plan ends within a tick anyway
+  std::string why;
+  if (!sim_.setTrajectory(*cut, &why)) return;
+  ++counters_.watchdog_brakes;
+  std::fprintf(stderr, "trustfly-sim: no planner status for %.2f s at t = %.2f s: braking to a hover\n",
+               silence_s, now_s);
+  JournalEvent e;
+  e.kind = JournalEvent::Kind::kTrajectoryBeforeState;
+  e.tick = tick_;
+  e.planned_from = last_applied_plan_.value_or(0);
+  e.trajectory = *cut;
+  journal_.add(e);
+}
+
 void SimNode::forgetBefore(std::uint64_t n) {
   given_up_before_ = std::max(given_up_before_, n);
   statuses_.erase(statuses_.begin(), statuses_.lower_bound(n));
@@ -397,12 +457,23 @@ void SimNode::forgetBefore(std::uint64_t n) {
   }
 }
 
-void SimNode::recordCycle(const VehicleStateSample& state, const StatusMsg* status) {
+void SimNode::recordPlannerCycle(std::uint64_t n, double total_ms, int result) {
+  recorder_.onPlannerCycle(total_ms, result);
+  JournalEvent e;
+  e.kind = JournalEvent::Kind::kPlannerCycle;
+  e.tick = n;
+  e.total_ms = total_ms;
+  e.result = result;
+  journal_.add(e);
+}
+
+void SimNode::recordCycle(std::uint64_t n, const VehicleStateSample& state,
+                          const CycleStatus* status) {
   // The batch loop's calls (mission.cpp), with trust / inputs / planner values from the status
   // the planner published; pilot trust is not known to the simulator.
   if (status != nullptr) {
-    recorder_.onTrust(status->trust_used());
-    recorder_.onInputs(status->input_count());
+    recorder_.onTrust(status->trust_used);
+    recorder_.onInputs(status->input_count);
   }
   mission::TimelineRow row;
   row.t_s = state.time_s;
@@ -410,13 +481,12 @@ void SimNode::recordCycle(const VehicleStateSample& state, const StatusMsg* stat
   row.velocity_W = state.velocity_W;
   row.yaw_rad = state.yaw_rad;
   if (status != nullptr) {
-    row.command = {status->command_forward_velocity_mps(), status->command_yaw_rate_radps(),
-                   status->command_vertical_velocity_mps()};
-    row.input_count = status->input_count();
-    row.trust = status->trust_used();
-    row.lambda_t = status->lambda_t();
-    row.lambda_o = status->lambda_o();
-    row.planner_ms = status->total_ms();
+    row.command = status->command;
+    row.input_count = status->input_count;
+    row.trust = status->trust_used;
+    row.lambda_t = status->lambda_t;
+    row.lambda_o = status->lambda_o;
+    row.planner_ms = status->total_ms;
   } else {
     row.command = Eigen::Vector3d::Constant(kNaN);
     row.trust = kNaN;
@@ -429,6 +499,107 @@ void SimNode::recordCycle(const VehicleStateSample& state, const StatusMsg* stat
   row.collisions = sim_.collisionCount();
   row.failsafe = state.failsafe_hover;
   recorder_.addRow(row);
+  JournalEvent e;
+  e.kind = JournalEvent::Kind::kRecord;
+  e.tick = n;
+  e.has_status = status != nullptr;
+  if (status != nullptr) e.status = *status;
+  journal_.add(e);
+}
+
+bool SimNode::openCheckpoint(std::string* why) {
+  if (options_.checkpoint_path.empty()) return true;
+  CheckpointHeader header;
+  header.forest = options_.id.forest;
+  header.seed = options_.id.seed;
+  header.method = options_.id.method;
+  header.pilot = options_.id.pilot;
+  header.lockstep = options_.lockstep;
+  struct stat st {};
+  if (stat(options_.checkpoint_path.c_str(), &st) != 0) {
+    return journal_.open(options_.checkpoint_path, header, nullptr, why);
+  }
+  const std::optional<Checkpoint> cp = loadCheckpoint(options_.checkpoint_path, why);
+  if (!cp) return false;
+  if (!(cp->header == header)) {
+    *why = options_.checkpoint_path + " is the checkpoint of another flight (" +
+           cp->header.describe() + "; this one: " + header.describe() +
+           "); delete it to start afresh";
+    return false;
+  }
+  if (cp->committed) {
+    const auto t0 = std::chrono::steady_clock::now();
+    start_tick_ = replay(*cp);
+    counters_.resumed_at_tick = start_tick_;
+    std::printf("trustfly-sim: resumed from %s at tick %llu (t = %.2f s, %zu events replayed in "
+                "%.2f s)\n",
+                options_.checkpoint_path.c_str(), static_cast<unsigned long long>(start_tick_),
+                sim_.time(), cp->events.size(),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    std::fflush(stdout);
+  }
+  return journal_.open(options_.checkpoint_path, header, &*cp, why);
+}
+
+std::uint64_t SimNode::replay(const Checkpoint& cp) {
+  // The live loop of run() without DDS: the same calls on the simulator and the recorder in the
+  // same order, with every input taken from the journal. Depth frames are captured (and
+  // dropped) so the sensor's noise stream stays where it was.
+  const auto cycle_every = static_cast<std::uint64_t>(configs_.loop.cycle_every_states);
+  const std::vector<JournalEvent>& ev = cp.events;
+  size_t i = 0;
+  auto apply = [&](const JournalEvent& e) {
+    std::string why;
+    if (sim_.setTrajectory(e.trajectory, &why)) {
+      ++counters_.trajectories_applied;
+      last_applied_plan_ = e.planned_from;
+      current_plan_ = e.trajectory;
+    }
+  };
+  const std::uint64_t last = *cp.committed;
+  for (std::uint64_t n = 0; n <= last; ++n) {
+    while (i < ev.size() && ev[i].tick == n &&
+           ev[i].kind == JournalEvent::Kind::kTrajectoryBeforeState) {
+      apply(ev[i++]);
+    }
+    const VehicleStateSample state = mission::vehicleStateOf(sim_, n);
+    recorder_.onState(state.time_s, state.position_W);
+    recorder_.onClearance(sim_.clearance());
+    recorder_.onCollisions(sim_.collisionCount());
+    ++counters_.state_ticks;
+    if (n % cycle_every == 0) {
+      ++counters_.cycle_ticks;
+      sim_.captureDepth(&frame_);
+    }
+    for (; i < ev.size() && ev[i].tick == n; ++i) {
+      const JournalEvent& e = ev[i];
+      switch (e.kind) {
+        case JournalEvent::Kind::kTrajectoryBeforeState:
+        case JournalEvent::Kind::kTrajectoryAfterStatus:
+          apply(e);
+          break;
+        case JournalEvent::Kind::kPlannerCycle:
+          recorder_.onPlannerCycle(e.total_ms, e.result);
+          break;
+        case JournalEvent::Kind::kRecord:
+          if (e.has_status) newest_cycle_status_ = e.status;
+          // The journal writer is not open yet: recordCycle adds nothing to the file.
+          recordCycle(n, state, e.has_status ? &e.status : nullptr);
+          break;
+      }
+    }
+    for (int s = 0; s < steps_per_state_; ++s) {
+      sim_.step();
+      recorder_.onPhysicsStep(sim_.stepSize(), sim_.lastReference().jerk_W);
+    }
+    counters_.collision_events += sim_.takeCollisionEvents().size();
+  }
+  // Statuses and plans of the journal's ticks are over.
+  given_up_before_ = last + 1;
+  last_recorded_status_ = last;
+  last_status_time_s_ = sim_.time();  // the restarted services get a fresh watchdog period
+  watchdog_cut_ = false;
+  return last + 1;
 }
 
 RunOutcome SimNode::run(const std::atomic<bool>& stop) {
@@ -438,14 +609,20 @@ RunOutcome SimNode::run(const std::atomic<bool>& stop) {
   const auto wall_start = std::chrono::steady_clock::now();
   const double wall_per_tick_s = configs_.loop.state_period_s / options_.speed_factor;
 
-  for (std::uint64_t n = 0;; ++n) {
+  for (std::uint64_t n = start_tick_;; ++n) {
     if (stop.load()) return RunOutcome::kStopped;
+    tick_ = n;
     if (!options_.lockstep) {
       std::this_thread::sleep_until(
           wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                           std::chrono::duration<double>(static_cast<double>(n) * wall_per_tick_s)));
+                           std::chrono::duration<double>(static_cast<double>(n - start_tick_) *
+                                                         wall_per_tick_s)));
+      apply_phase_ = JournalEvent::Kind::kTrajectoryBeforeState;
       applyArrivedTrajectories();
     }
+    apply_phase_ = JournalEvent::Kind::kTrajectoryBeforeState;
+    checkPlanWatchdog(sim_.time());
+    apply_phase_ = JournalEvent::Kind::kTrajectoryAfterStatus;
     const VehicleStateSample state = mission::vehicleStateOf(sim_, n);
     const bool done = recorder_.onState(state.time_s, state.position_W);
     recorder_.onClearance(sim_.clearance());
@@ -471,10 +648,10 @@ RunOutcome SimNode::run(const std::atomic<bool>& stop) {
           ++counters_.status_wait_timeouts;
           std::fprintf(stderr, "trustfly-sim: no PlannerStatus(%llu) within %.1f s; going on\n",
                        static_cast<unsigned long long>(n), options_.lockstep_wait_timeout_s);
-          recordCycle(state, newest_status_ ? &*newest_status_ : nullptr);
+          recordCycle(n, state, newest_cycle_status_ ? &*newest_cycle_status_ : nullptr);
         } else {
           const StatusMsg current = *status;
-          recorder_.onPlannerCycle(current.total_ms(), static_cast<int>(current.result()));
+          recordPlannerCycle(n, current.total_ms(), static_cast<int>(current.result()));
           if (announcesTrajectory(current.result())) {
             const TrajectoryMsg* trajectory = waitForTrajectory(n, stop);
             if (stop.load()) return RunOutcome::kStopped;
@@ -488,7 +665,8 @@ RunOutcome SimNode::run(const std::atomic<bool>& stop) {
               applyTrajectory(copy);
             }
           }
-          recordCycle(state, &current);
+          const CycleStatus used = cycleStatusOf(current);
+          recordCycle(n, state, &used);
         }
         forgetBefore(n + 1);
       } else {
@@ -497,13 +675,15 @@ RunOutcome SimNode::run(const std::atomic<bool>& stop) {
         drainInbox();
         for (const auto& [key, s] : statuses_) {
           if (!last_recorded_status_ || key > *last_recorded_status_) {
-            recorder_.onPlannerCycle(s.total_ms(), static_cast<int>(s.result()));
+            recordPlannerCycle(n, s.total_ms(), static_cast<int>(s.result()));
             last_recorded_status_ = key;
           }
         }
         statuses_.clear();
-        recordCycle(state, newest_status_ ? &*newest_status_ : nullptr);
+        recordCycle(n, state, newest_cycle_status_ ? &*newest_cycle_status_ : nullptr);
       }
+      journal_.commit(n);
+      counters_.checkpoint_commits = journal_.commits();
     }
     for (int s = 0; s < steps_per_state_; ++s) {
       sim_.step();

@@ -11,6 +11,7 @@
 // thread that calls run().
 #pragma once
 
+#include "checkpoint.hpp"
 #include "trustfly/dds/endpoint.hpp"
 #include "trustfly/mission/mission.hpp"
 #include "trustfly/simulator/simulator.hpp"
@@ -37,6 +38,14 @@ struct SimNodeOptions {
   int wait_subscribers{4};             // VehicleState readers to match before tick 0
   double wait_subscribers_timeout_s{60.0};  // wall s
   double lockstep_wait_timeout_s{10.0};     // wall s per wait (status, trajectory)
+  // Flight checkpoint (checkpoint.hpp): journal every input there, committed every cycle tick;
+  // when the file already holds this flight's journal, replay it and continue from its last
+  // committed tick (a restarted sim resumes the flight). Empty: none.
+  std::string checkpoint_path;
+  // Plan watchdog: when no PlannerStatus has arrived for this long (sim s), the current plan is
+  // cut at the present so the follower brakes to a hover now instead of flying out a plan up to
+  // 2 s old (a killed or cut-off planner). <= 0: off (the plan is flown to its end).
+  double plan_watchdog_s{0.5};
 };
 
 // What the node counted; printed as one line on exit.
@@ -57,6 +66,9 @@ struct SimCounters {
   std::uint64_t trajectories_unused{0};    // superseded or not announced by their status
   std::uint64_t trajectory_wait_timeouts{0};
   std::uint64_t collision_events{0};
+  std::uint64_t watchdog_brakes{0};         // plans cut by the plan watchdog
+  std::uint64_t resumed_at_tick{0};         // 0: started from scratch
+  std::uint64_t checkpoint_commits{0};
   std::string line() const;
 };
 
@@ -77,6 +89,11 @@ class SimNode {
   SimNode(const SimNode&) = delete;
   SimNode& operator=(const SimNode&) = delete;
 
+  // Opens options.checkpoint_path (if set): replays an existing journal of this flight (the
+  // state is then the one after its last committed tick) or starts a new one. False with *why
+  // when the file belongs to another flight, is corrupt or cannot be written. Call before run().
+  bool openCheckpoint(std::string* why);
+
   // Flies until the goal, the timeout, a non-finite physics state or `stop`; never throws.
   RunOutcome run(const std::atomic<bool>& stop);
 
@@ -87,6 +104,8 @@ class SimNode {
   bool writeReports() const;
 
   const SimCounters& counters() const { return counters_; }
+  // Sim time [s] of the newest published state (-1 before the first); safe from any thread.
+  double simTime() const { return published_time_s_.load(); }
   const dds::Participant& participant() const { return *participant_; }
   const ForestWorld& world() const { return world_; }
   const std::string& failure() const { return failure_; }
@@ -119,8 +138,13 @@ class SimNode {
   // Realtime: applies every trajectory received since the last tick, oldest plan first.
   void applyArrivedTrajectories();
   // Records one cycle tick as the batch loop does, from `status` (nullptr: none available).
-  void recordCycle(const VehicleStateSample& state, const StatusMsg* status);
+  void recordCycle(std::uint64_t n, const VehicleStateSample& state, const CycleStatus* status);
+  void recordPlannerCycle(std::uint64_t n, double total_ms, int result);
+  // Replays a journal's committed events (openCheckpoint); returns the tick to continue from.
+  std::uint64_t replay(const Checkpoint& cp);
   void forgetBefore(std::uint64_t n);
+  // The plan watchdog (SimNodeOptions::plan_watchdog_s), once per state tick.
+  void checkPlanWatchdog(double now_s);
 
   mission::MissionConfigs configs_;
   SimNodeOptions options_;
@@ -148,14 +172,23 @@ class SimNode {
   std::map<std::uint64_t, StatusMsg> statuses_;           // by planned_from_sequence
   std::map<std::uint64_t, TrajectoryMsg> trajectories_;   // by planned_from_sequence
   std::optional<StatusMsg> newest_status_;
+  std::optional<CycleStatus> newest_cycle_status_;        // what newest_status_ records as
   std::optional<std::uint64_t> last_recorded_status_;     // realtime: cycles already recorded
   std::optional<std::uint64_t> last_applied_plan_;        // planned_from_sequence
   std::uint64_t given_up_before_{0};                      // lockstep: older ticks are over
   std::set<std::string> logged_reasons_;
+  CheckpointWriter journal_;
+  std::uint64_t start_tick_{0};                           // > 0 after a resume
+  std::uint64_t tick_{0};                                 // the tick run() is at
+  std::optional<Trajectory> current_plan_;                // the follower's newest plan
+  double last_status_time_s_{0.0};                        // sim time a status last arrived
+  bool watchdog_cut_{false};                              // current_plan_ already cut
+  JournalEvent::Kind apply_phase_{JournalEvent::Kind::kTrajectoryAfterStatus};
   trustfly_msgs::msg::VehicleState state_msg_;
   nav_msgs::msg::Odometry odom_msg_;
   tf2_msgs::msg::TFMessage tf_msg_;
   SimCounters counters_;
+  std::atomic<double> published_time_s_{-1.0};
   std::string failure_;
 };
 

@@ -38,37 +38,7 @@ Eigen::Vector3d originOf(const trustfly_msgs::msg::LocalEsdf& m) {
 }  // namespace
 
 bool validateLocalEsdf(const trustfly_msgs::msg::LocalEsdf& m, std::string* why) {
-  auto fail = [&](const std::string& reason) {
-    if (why != nullptr) *why = reason;
-    return false;
-  };
-  if (m.size_x() < 2 || m.size_y() < 2 || m.size_z() < 2) {
-    return fail("a window size is below 2 voxels");
-  }
-  // Sizes are < 2^32 each, so the product of two fits in 64 bits; check before the third.
-  const std::uint64_t xy = static_cast<std::uint64_t>(m.size_x()) * m.size_y();
-  if (xy > kEsdfCapacity || xy * m.size_z() > kEsdfCapacity) {
-    return fail("size_x * size_y * size_z exceeds CAPACITY");
-  }
-  if (!originOf(m).allFinite()) {
-    return fail("non-finite origin");
-  }
-  if (!std::isfinite(m.resolution_m()) || !(m.resolution_m() > 0.0)) {
-    return fail("resolution_m is not > 0");
-  }
-  if (m.stamp().nanosec() >= 1000000000u) {
-    return fail("stamp nanosec out of range");
-  }
-  const float* d = m.distance_m().data();
-  const std::size_t n = static_cast<std::size_t>(xy * m.size_z());
-  bool non_finite = false;
-  for (std::size_t i = 0; i < n; ++i) {
-    non_finite |= !std::isfinite(d[i]);  // no early exit: a branch-free scan of the used voxels
-  }
-  if (non_finite) {
-    return fail("non-finite distance");
-  }
-  return true;
+  return dds::validateLocalEsdf(m, why);  // the one LocalEsdf validator, shared with the planner
 }
 
 TrustNode::TrustNode(const TrustNodeConfig& config)

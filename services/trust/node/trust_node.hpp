@@ -60,9 +60,8 @@ struct TrustNodeCounters {
   std::atomic<std::uint64_t> publish_failures{0};  // write() returned false
 };
 
-// Checks a LocalEsdf before it is read: every size >= 2, size_x * size_y * size_z <= CAPACITY,
-// finite origin, finite resolution > 0, a valid stamp, finite distances in the used voxels.
-// False with *why otherwise. Exposed for tests.
+// Checks a LocalEsdf before it is read: dds::validateLocalEsdf (common/dds convert.hpp, the one
+// validator the planner uses too). False with *why otherwise. Exposed for tests.
 bool validateLocalEsdf(const trustfly_msgs::msg::LocalEsdf& msg, std::string* why);
 
 class TrustNode {

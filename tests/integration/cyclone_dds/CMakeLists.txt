@@ -3,10 +3,12 @@
 #                          under idl/ that trustfly's Fast DDS build uses (cyclone_peer.cpp)
 #   test_cyclone_interop   standalone: trustfly::dds publishes odom/clock/tf and reads cmd_vel,
 #                          the peer (a child process) checks what it got and sends cmd_vel
-# Against a running mission: `trustfly_cyclone_peer --timeout 60` (docs/ros2.md).
+# Against a running mission: `trustfly_cyclone_peer --timeout 60` (docs/ros2.md); as the pilot of
+# a live mission: tests/system/ros2_mission.
 find_package(CycloneDDS REQUIRED)
 
-# The closure of the four message types under their includes: idlc compiles only the file it is
+# The closure of the five message types under their includes (PlannerStatus for the live-mission
+# pilot test, tests/system/ros2_mission): idlc compiles only the file it is
 # given, so every included file is listed too. Notes on idlc 0.10 with ROS 2 IDL:
 #   - includes resolve with -I idl; -b idl (BASE_DIR) mirrors <pkg>/msg/ in the output, which
 #     the generated "#include <pkg>/msg/X.h" lines need;
@@ -32,7 +34,8 @@ set(_cyclone_idl
   geometry_msgs/msg/TransformStamped
   nav_msgs/msg/Odometry
   rosgraph_msgs/msg/Clock
-  tf2_msgs/msg/TFMessage)
+  tf2_msgs/msg/TFMessage
+  trustfly_msgs/msg/PlannerStatus)
 set(_cyclone_idl_files "")
 set(_cyclone_generated "")
 foreach(_msg ${_cyclone_idl})

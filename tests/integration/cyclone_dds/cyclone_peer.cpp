@@ -15,19 +15,44 @@
 //   implausible <reason>       (first implausible sample, if any)
 // Run it beside a mission (`trustfly_cyclone_peer --timeout 60`) or from test_cyclone_interop.
 // Without CYCLONEDDS_URI it sets the loopback-only configuration (PLATFORM.md) itself.
+//
+// As the pilot of a live mission (`fly --pilot ros2`, tests/system/ros2_mission):
+//   --forward V      send Twist{linear.x = V} (nothing else) at 20 Hz for the whole run instead
+//                    of the fixed test command; --commands is then ignored
+//   --planner-status also subscribe rt/trustfly/planner_status (trustfly_msgs/PlannerStatus,
+//                    the planner's echo of the operator command it planned with)
+//   --idle-exit S    end S seconds (wall) after /clock stopped, once it had started (the
+//                    mission ended); --timeout stays the upper bound
+// and the extra lines
+//   first_odom t x y z
+//   odom_range xmin xmax ymin ymax zmin zmax
+//   clock first last
+//   tf_vs_odom matched=N max_translation_m=D max_rotation=Q   (same stamps compared)
+//   planner_status n=N echo=M input_count_max=K last_forward=V   (--planner-status)
+// where echo counts statuses whose command_forward_velocity_mps equals V.
 #include "dds/dds.h"
 #include "geometry_msgs/msg/Twist.h"
 #include "nav_msgs/msg/Odometry.h"
 #include "rosgraph_msgs/msg/Clock.h"
 #include "tf2_msgs/msg/TFMessage.h"
+#include "trustfly_msgs/msg/PlannerStatus.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <string>
 
 namespace {
+
+// SIGINT / SIGTERM end the loop; the summary is still printed (a test that gives up on the peer
+// still sees what it got).
+volatile std::sig_atomic_t g_stop = 0;
+void onSignal(int) { g_stop = 1; }
 
 // The command this peer sends: exact binary fractions, so the receiver can compare with ==.
 constexpr double kCmdLinearX = 0.5;
@@ -62,17 +87,27 @@ const dds_topic_descriptor_t kTfDesc =
     ros2Descriptor(tf2_msgs_msg_TFMessage_desc, "tf2_msgs::msg::dds_::TFMessage_");
 const dds_topic_descriptor_t kTwistDesc =
     ros2Descriptor(geometry_msgs_msg_Twist_desc, "geometry_msgs::msg::dds_::Twist_");
+const dds_topic_descriptor_t kPlannerStatusDesc = ros2Descriptor(
+    trustfly_msgs_msg_PlannerStatus_desc, "trustfly_msgs::msg::dds_::PlannerStatus_");
 
 struct Options {
   double timeout_s{10.0};
   int samples{20};
   int commands{20};
   int domain{-1};  // -1: ROS_DOMAIN_ID, else 0
+  bool pilot{false};  // --forward given: live-mission pilot
+  double forward_mps{0.0};
+  bool planner_status{false};
+  double idle_exit_s{0.0};  // 0: off
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "--planner-status") {
+      o->planner_status = true;
+      continue;
+    }
     if (i + 1 >= argc) {
       return false;
     }
@@ -85,11 +120,17 @@ bool parseArgs(int argc, char** argv, Options* o) {
       o->commands = std::atoi(v);
     } else if (a == "--domain") {
       o->domain = std::atoi(v);
+    } else if (a == "--forward") {
+      o->pilot = true;
+      o->forward_mps = std::atof(v);
+    } else if (a == "--idle-exit") {
+      o->idle_exit_s = std::atof(v);
     } else {
       return false;
     }
   }
-  return o->timeout_s > 0.0 && o->samples >= 0 && o->commands >= 0;
+  return o->timeout_s > 0.0 && o->samples >= 0 && o->commands >= 0 &&
+         std::isfinite(o->forward_mps) && o->idle_exit_s >= 0.0;
 }
 
 double timeS(const builtin_interfaces_msg_Time& t) { return t.sec + 1e-9 * t.nanosec; }
@@ -160,9 +201,31 @@ const char* checkTf(const tf2_msgs_msg_TFMessage& m,
   return nullptr;
 }
 
+// Position and orientation of base_link in map at one stamp (odom or tf).
+using Pose7 = std::array<double, 7>;  // x y z qx qy qz qw
+constexpr std::size_t kMaxPoses = 20000;  // 200 s at 100 Hz
+
+void remember(std::map<long long, Pose7>* poses, long long stamp_ns, const Pose7& pose) {
+  (*poses)[stamp_ns] = pose;
+  if (poses->size() > kMaxPoses) {
+    poses->erase(poses->begin());
+  }
+}
+
+long long stampNs(const builtin_interfaces_msg_Time& t) {
+  return static_cast<long long>(t.sec) * 1000000000LL + t.nanosec;
+}
+
 struct State {
   int odom{0}, clock{0}, tf{0};
   double last_clock_s{-1.0};
+  double first_clock_s{-1.0};
+  std::string first_odom;
+  double range[6] = {INFINITY, -INFINITY, INFINITY, -INFINITY, INFINITY, -INFINITY};
+  std::map<long long, Pose7> odom_poses, tf_poses;
+  int statuses{0}, echoes{0};
+  unsigned input_count_max{0};
+  double last_status_forward{NAN};
   std::string implausible;
   std::string last_odom, last_tf;
   void flag(const char* why) {
@@ -197,7 +260,9 @@ void drain(dds_entity_t reader, F&& fn) {
 int main(int argc, char** argv) {
   Options opt;
   if (!parseArgs(argc, argv, &opt)) {
-    std::fprintf(stderr, "usage: %s [--timeout S] [--samples N] [--commands N] [--domain D]\n",
+    std::fprintf(stderr,
+                 "usage: %s [--timeout S] [--samples N] [--commands N] [--domain D]\n"
+                 "          [--forward V] [--planner-status] [--idle-exit S]\n",
                  argv[0]);
     return 2;
   }
@@ -233,9 +298,18 @@ int main(int argc, char** argv) {
   const dds_entity_t clock_reader = dds_create_reader(participant, clock_topic, qos, nullptr);
   const dds_entity_t tf_reader = dds_create_reader(participant, tf_topic, qos, nullptr);
   const dds_entity_t cmd_writer = dds_create_writer(participant, cmd_topic, qos, nullptr);
+  // PlannerStatus: the planner's "status" intent is reliable, keep last 16, volatile; a reliable
+  // keep-last reader of any depth matches it.
+  dds_entity_t status_topic = 0, status_reader = 0;
+  if (opt.planner_status) {
+    status_topic = dds_create_topic(participant, &kPlannerStatusDesc, "rt/trustfly/planner_status",
+                                    nullptr, nullptr);
+    status_reader = status_topic < 0 ? status_topic
+                                     : dds_create_reader(participant, status_topic, qos, nullptr);
+  }
   dds_delete_qos(qos);
   for (dds_entity_t e : {odom_topic, clock_topic, tf_topic, cmd_topic, odom_reader, clock_reader,
-                         tf_reader, cmd_writer}) {
+                         tf_reader, cmd_writer, status_topic, status_reader}) {
     if (e < 0) {
       std::fprintf(stderr, "cannot create a DDS entity: %s\n", dds_strretcode(-e));
       dds_delete(participant);
@@ -248,8 +322,11 @@ int main(int argc, char** argv) {
   const dds_time_t start = dds_time();
   const dds_time_t deadline = start + static_cast<dds_time_t>(opt.timeout_s * 1e9);
   dds_time_t next_cmd = start;
+  dds_time_t last_clock_wall = 0;
   char line[512];
-  while (dds_time() < deadline) {
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  while (dds_time() < deadline && g_stop == 0) {
     drain<nav_msgs_msg_Odometry>(odom_reader, [&](const nav_msgs_msg_Odometry& m) {
       ++s.odom;
       s.flag(checkOdom(m));
@@ -262,6 +339,17 @@ int main(int argc, char** argv) {
                     timeS(m.header.stamp), p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z,
                     m.twist.twist.angular.z);
       s.last_odom = line;
+      if (s.first_odom.empty()) {
+        std::snprintf(line, sizeof line, "%.17g %.17g %.17g %.17g", timeS(m.header.stamp), p.x,
+                      p.y, p.z);
+        s.first_odom = line;
+      }
+      const double xyz[3] = {p.x, p.y, p.z};
+      for (int k = 0; k < 3; ++k) {
+        s.range[2 * k] = std::min(s.range[2 * k], xyz[k]);
+        s.range[2 * k + 1] = std::max(s.range[2 * k + 1], xyz[k]);
+      }
+      remember(&s.odom_poses, stampNs(m.header.stamp), {p.x, p.y, p.z, q.x, q.y, q.z, q.w});
     });
     drain<rosgraph_msgs_msg_Clock>(clock_reader, [&](const rosgraph_msgs_msg_Clock& m) {
       ++s.clock;
@@ -270,7 +358,11 @@ int main(int argc, char** argv) {
       } else if (timeS(m.clock) < s.last_clock_s) {
         s.flag("clock went backwards");
       }
+      if (s.first_clock_s < 0.0) {
+        s.first_clock_s = timeS(m.clock);
+      }
       s.last_clock_s = timeS(m.clock);
+      last_clock_wall = dds_time();
     });
     drain<tf2_msgs_msg_TFMessage>(tf_reader, [&](const tf2_msgs_msg_TFMessage& m) {
       const geometry_msgs_msg_TransformStamped* base = nullptr;
@@ -284,24 +376,46 @@ int main(int argc, char** argv) {
       std::snprintf(line, sizeof line, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g",
                     timeS(base->header.stamp), x.x, x.y, x.z, q.x, q.y, q.z, q.w);
       s.last_tf = line;
+      remember(&s.tf_poses, stampNs(base->header.stamp), {x.x, x.y, x.z, q.x, q.y, q.z, q.w});
     });
+    if (opt.planner_status) {
+      drain<trustfly_msgs_msg_PlannerStatus>(
+          status_reader, [&](const trustfly_msgs_msg_PlannerStatus& m) {
+            ++s.statuses;
+            s.last_status_forward = m.command_forward_velocity_mps;
+            s.input_count_max = std::max<unsigned>(s.input_count_max, m.input_count);
+            if (opt.pilot && m.command_forward_velocity_mps == opt.forward_mps) {
+              ++s.echoes;
+            }
+          });
+    }
 
     dds_publication_matched_status_t matched{};
     dds_get_publication_matched_status(cmd_writer, &matched);
     const dds_time_t now = dds_time();
-    if (matched.current_count > 0 && sent < opt.commands && now >= next_cmd) {
+    if (matched.current_count > 0 && (opt.pilot || sent < opt.commands) && now >= next_cmd) {
       geometry_msgs_msg_Twist cmd{};
-      cmd.linear.x = kCmdLinearX;
-      cmd.linear.y = kCmdLinearY;
-      cmd.linear.z = kCmdLinearZ;
-      cmd.angular.z = kCmdAngularZ;
+      if (opt.pilot) {
+        cmd.linear.x = opt.forward_mps;  // forward only: no yaw, no climb
+      } else {
+        cmd.linear.x = kCmdLinearX;
+        cmd.linear.y = kCmdLinearY;
+        cmd.linear.z = kCmdLinearZ;
+        cmd.angular.z = kCmdAngularZ;
+      }
       if (dds_write(cmd_writer, &cmd) == DDS_RETCODE_OK) {
         ++sent;
       }
       next_cmd = now + static_cast<dds_time_t>(kCmdPeriodS * 1e9);
     }
-    if (s.odom >= opt.samples && s.clock >= opt.samples && s.tf >= opt.samples &&
-        sent >= opt.commands) {
+    if (opt.pilot) {
+      // A pilot flies until the mission ends (its clock stops) or the timeout.
+      if (opt.idle_exit_s > 0.0 && last_clock_wall != 0 &&
+          now - last_clock_wall > static_cast<dds_time_t>(opt.idle_exit_s * 1e9)) {
+        break;
+      }
+    } else if (s.odom >= opt.samples && s.clock >= opt.samples && s.tf >= opt.samples &&
+               sent >= opt.commands) {
       break;
     }
     dds_sleepfor(DDS_MSECS(2));
@@ -317,12 +431,43 @@ int main(int argc, char** argv) {
   if (!s.last_tf.empty()) {
     std::printf("last_tf %s\n", s.last_tf.c_str());
   }
+  if (!s.first_odom.empty()) {
+    std::printf("first_odom %s\n", s.first_odom.c_str());
+    std::printf("odom_range %.6f %.6f %.6f %.6f %.6f %.6f\n", s.range[0], s.range[1], s.range[2],
+                s.range[3], s.range[4], s.range[5]);
+  }
+  if (s.clock > 0) {
+    std::printf("clock %.9f %.9f\n", s.first_clock_s, s.last_clock_s);
+  }
+  // tf and odom of the same state tick must agree (both are the simulator's state).
+  int tf_matched = 0;
+  double max_translation_m = 0.0, max_rotation = 0.0;
+  for (const auto& [stamp, tf] : s.tf_poses) {
+    const auto it = s.odom_poses.find(stamp);
+    if (it == s.odom_poses.end()) {
+      continue;
+    }
+    ++tf_matched;
+    const Pose7& o = it->second;
+    const double dx = tf[0] - o[0], dy = tf[1] - o[1], dz = tf[2] - o[2];
+    max_translation_m = std::max(max_translation_m, std::sqrt(dx * dx + dy * dy + dz * dz));
+    // 1 - |<q_tf, q_odom>|: 0 for the same rotation (q and -q alike).
+    const double dot = tf[3] * o[3] + tf[4] * o[4] + tf[5] * o[5] + tf[6] * o[6];
+    max_rotation = std::max(max_rotation, 1.0 - std::fabs(dot));
+  }
+  std::printf("tf_vs_odom matched=%d max_translation_m=%.3g max_rotation=%.3g\n", tf_matched,
+              max_translation_m, max_rotation);
+  if (opt.planner_status) {
+    std::printf("planner_status n=%d echo=%d input_count_max=%u last_forward=%.17g\n", s.statuses,
+                s.echoes, s.input_count_max, s.last_status_forward);
+  }
   if (!s.implausible.empty()) {
     std::printf("implausible %s\n", s.implausible.c_str());
   }
   std::fflush(stdout);
   dds_delete(participant);
   const bool ok = s.odom >= opt.samples && s.clock >= opt.samples && s.tf >= opt.samples &&
-                  sent >= opt.commands && acked && s.implausible.empty();
+                  (opt.pilot || sent >= opt.commands) && acked && s.implausible.empty() &&
+                  (!opt.pilot || !opt.planner_status || s.echoes > 0);
   return ok ? 0 : 1;
 }

@@ -1,5 +1,6 @@
 // trustfly-perception as a child process: the test plays the simulator (PointCloud, loaned) and
-// the consumers (LocalEsdf, zero-copy reader; occupancy PointCloud2) over loopback DDS.
+// the consumers (LocalEsdf, zero-copy reader; the ROS 2 display topics /trustfly/occupancy,
+// /trustfly/cloud and /trustfly/esdf_slice, all sensor_msgs/PointCloud2) over loopback DDS.
 // The world: a flat wall of points at x = 2.05 m (centre of voxel column 20) in front of a sensor
 // at (0, 0, 1.5) looking along +x; the exact distance from a point at x in front of it is
 // 2.05 - x.
@@ -22,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -123,6 +125,17 @@ struct EsdfSeen {
   float front_m{std::numeric_limits<float>::quiet_NaN()};  // at (1.55, 0.05, 1.45)
   float wall_m{std::numeric_limits<float>::quiet_NaN()};   // at (2.05, 0.05, 1.45)
   int non_finite{0};
+  std::vector<float> distance_m;  // the whole grid, when the test asks for it (keep_grids_)
+};
+
+// Every sample of a copied (non-loaned) topic, in arrival order.
+struct Collected {
+  std::mutex mutex;
+  std::vector<sensor_msgs::msg::PointCloud2> samples;
+  std::size_t size() {
+    std::lock_guard<std::mutex> lock(mutex);
+    return samples.size();
+  }
 };
 
 float distanceAt(const LocalEsdf& m, double x, double y, double z) {
@@ -148,6 +161,16 @@ class PerceptionNodeTest : public ::testing::Test {
         *participant_, dds::topics::kLocalEsdf);
     occupancy_ = std::make_unique<dds::Reader<sensor_msgs::msg::PointCloud2PubSubType>>(
         *participant_, dds::topics::kOccupancy);
+    const auto collect = [](Collected* into) {
+      return [into](const sensor_msgs::msg::PointCloud2& m) {
+        std::lock_guard<std::mutex> lock(into->mutex);
+        into->samples.push_back(m);
+      };
+    };
+    cloud_ = std::make_unique<dds::Reader<sensor_msgs::msg::PointCloud2PubSubType>>(
+        *participant_, dds::topics::kCloud, collect(&clouds_seen_));
+    slice_ = std::make_unique<dds::Reader<sensor_msgs::msg::PointCloud2PubSubType>>(
+        *participant_, dds::topics::kEsdfSlice, collect(&slices_seen_));
   }
 
   void TearDown() override {
@@ -170,6 +193,8 @@ class PerceptionNodeTest : public ::testing::Test {
     ASSERT_TRUE(clouds_->waitForMatched(1, 10.0));
     ASSERT_TRUE(esdf_->waitForMatched(1, 10.0));
     ASSERT_TRUE(occupancy_->waitForMatched(1, 10.0));
+    ASSERT_TRUE(cloud_->waitForMatched(1, 10.0));
+    ASSERT_TRUE(slice_->waitForMatched(1, 10.0));
     // Both directions of each match (the node's writer sees our reader a moment later).
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
   }
@@ -226,6 +251,11 @@ class PerceptionNodeTest : public ::testing::Test {
         for (std::size_t i = 0; i < used && i < m.distance_m().size(); ++i) {
           s.non_finite += std::isfinite(m.distance_m()[i]) ? 0 : 1;
         }
+        if (keep_grids_) {
+          s.distance_m.assign(m.distance_m().begin(),
+                              m.distance_m().begin() + static_cast<std::ptrdiff_t>(std::min(
+                                                           used, m.distance_m().size())));
+        }
         got_.push_back(s);
       });
       for (const EsdfSeen& s : got_) {
@@ -248,6 +278,10 @@ class PerceptionNodeTest : public ::testing::Test {
   std::unique_ptr<dds::Writer<trustfly_msgs::msg::PointCloudPubSubType>> clouds_;
   std::unique_ptr<dds::Reader<trustfly_msgs::msg::LocalEsdfPubSubType>> esdf_;
   std::unique_ptr<dds::Reader<sensor_msgs::msg::PointCloud2PubSubType>> occupancy_;
+  std::unique_ptr<dds::Reader<sensor_msgs::msg::PointCloud2PubSubType>> cloud_;
+  std::unique_ptr<dds::Reader<sensor_msgs::msg::PointCloud2PubSubType>> slice_;
+  Collected clouds_seen_, slices_seen_;
+  bool keep_grids_{false};
   std::unique_ptr<NodeProcess> node_;
   std::vector<EsdfSeen> got_;
   std::uint64_t seen_count_{0};
@@ -311,6 +345,121 @@ TEST_F(PerceptionNodeTest, WallCloudsOfTicks0And5GiveTheirEsdfAndOccupancy) {
   struct stat st {};
   ASSERT_EQ(stat((dir_ + "/map.bt").c_str(), &st), 0) << out;
   EXPECT_GT(st.st_size, 100);
+}
+
+// The common layout of a display cloud: an unorganised (height 1), little-endian, dense cloud of
+// FLOAT32 fields at the given offsets, width * height points in data, every value finite.
+void expectDenseFloatCloud(const sensor_msgs::msg::PointCloud2& c,
+                           const std::vector<std::string>& names) {
+  EXPECT_EQ(c.header().frame_id(), "map");
+  ASSERT_EQ(c.fields().size(), names.size());
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    EXPECT_EQ(c.fields()[i].name(), names[i]);
+    EXPECT_EQ(c.fields()[i].offset(), 4u * i);
+    EXPECT_EQ(c.fields()[i].datatype(), sensor_msgs::msg::PointField_Constants::FLOAT32);
+    EXPECT_EQ(c.fields()[i].count(), 1u);
+  }
+  EXPECT_EQ(c.point_step(), 4u * names.size());
+  EXPECT_EQ(c.height(), 1u);
+  EXPECT_EQ(c.row_step(), c.point_step() * c.width());
+  EXPECT_FALSE(c.is_bigendian());
+  EXPECT_TRUE(c.is_dense());
+  ASSERT_EQ(c.data().size(), static_cast<std::size_t>(c.row_step()) * c.height());
+  std::size_t non_finite = 0;
+  for (std::size_t i = 0; i < c.data().size() / 4; ++i) {
+    float v;
+    std::memcpy(&v, c.data().data() + 4 * i, sizeof(v));
+    non_finite += std::isfinite(v) ? 0 : 1;
+  }
+  EXPECT_EQ(non_finite, 0u);
+}
+
+std::vector<float> pointAt(const sensor_msgs::msg::PointCloud2& c, std::size_t i) {
+  std::vector<float> p(c.point_step() / 4);
+  std::memcpy(p.data(), c.data().data() + static_cast<std::size_t>(c.point_step()) * i,
+              c.point_step());
+  return p;
+}
+
+TEST_F(PerceptionNodeTest, DisplayCloudAndEsdfSliceCarryTheWallAtFiveHertzOfSimTime) {
+  // GIVEN the node (display periods 0.2 s of sim time by default) and the ESDF grids kept
+  keep_grids_ = true;
+  startNode({"--lockstep"});
+  // WHEN five wall clouds arrive at 20 Hz of sim time (stamps 0.00 .. 0.20)
+  for (int k = 0; k <= 4; ++k) {
+    ASSERT_TRUE(publishWall(5u * k, 0.05 * k));
+    ASSERT_TRUE(waitForEsdf(5u * k, 10.0)) << node_->stderrText();
+  }
+  const auto end = Clock::now() + std::chrono::seconds(5);
+  while ((clouds_seen_.size() < 2 || slices_seen_.size() < 2) && Clock::now() < end) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // and nothing more comes
+  std::lock_guard<std::mutex> lock_clouds(clouds_seen_.mutex);
+  std::lock_guard<std::mutex> lock_slices(slices_seen_.mutex);
+
+  // THEN /trustfly/cloud went out for the clouds stamped 0.0 and 0.2 (every 4th), each with the
+  // 60 x 40 wall points as x y z, in frame map (the cloud is in world coordinates)
+  ASSERT_EQ(clouds_seen_.samples.size(), 2u);
+  ASSERT_EQ(slices_seen_.samples.size(), 2u);
+  const double want_stamps[2] = {0.0, 0.2};
+  for (int k = 0; k < 2; ++k) {
+    const sensor_msgs::msg::PointCloud2& c = clouds_seen_.samples[k];
+    SCOPED_TRACE("cloud " + std::to_string(k));
+    EXPECT_NEAR(dds::timeFromMsg(c.header().stamp()), want_stamps[k], 1e-9);
+    expectDenseFloatCloud(c, {"x", "y", "z"});
+    ASSERT_EQ(static_cast<std::size_t>(c.width()) * c.height(), 2400u);
+    for (std::size_t i = 0; i < c.width(); ++i) {
+      const std::vector<float> p = pointAt(c, i);
+      ASSERT_EQ(p[0], static_cast<float>(kWallX_m)) << i;
+      ASSERT_LE(std::fabs(p[1]), 1.4751f) << i;
+      ASSERT_TRUE(p[2] >= 0.5249f && p[2] <= 2.4751f) << i;
+    }
+  }
+
+  // AND /trustfly/esdf_slice is the whole 128 x 128 layer at the sensor's altitude, x y z
+  // intensity, intensity = that ESDF's distance at the point, and in front of the wall the
+  // analytic distance 2.05 - x within a voxel
+  for (int k = 0; k < 2; ++k) {
+    const sensor_msgs::msg::PointCloud2& c = slices_seen_.samples[k];
+    SCOPED_TRACE("slice " + std::to_string(k));
+    const double stamp_s = dds::timeFromMsg(c.header().stamp());
+    EXPECT_NEAR(stamp_s, want_stamps[k], 1e-9);
+    expectDenseFloatCloud(c, {"x", "y", "z", "intensity"});
+    ASSERT_EQ(static_cast<std::size_t>(c.width()) * c.height(), 128u * 128u);
+    const EsdfSeen* esdf = find(k == 0 ? 0u : 20u);
+    ASSERT_NE(esdf, nullptr);
+    ASSERT_EQ(esdf->distance_m.size(), 128u * 128u * 32u);
+    const float z0 = pointAt(c, 0)[2];
+    EXPECT_LE(std::fabs(z0 - kSensorZ_m), 0.05 + 1e-5) << "the layer holding the sensor";
+    int compared_analytic = 0;
+    double max_error_m = 0.0;
+    for (std::size_t i = 0; i < c.width(); ++i) {
+      const std::vector<float> p = pointAt(c, i);
+      ASSERT_EQ(p[2], z0) << "one horizontal layer";
+      const long ix = std::lround((p[0] - esdf->origin_x_m) / esdf->resolution_m);
+      const long iy = std::lround((p[1] - esdf->origin_y_m) / esdf->resolution_m);
+      const long iz = std::lround((p[2] - esdf->origin_z_m) / esdf->resolution_m);
+      ASSERT_TRUE(ix >= 0 && ix < 128 && iy >= 0 && iy < 128 && iz >= 0 && iz < 32) << i;
+      ASSERT_EQ(p[3], esdf->distance_m[static_cast<std::size_t>(ix + 128 * (iy + 128 * iz))])
+          << "intensity is the ESDF at (" << p[0] << ", " << p[1] << ", " << p[2] << ")";
+      // In front of the wall, within 1 m of it and away from its edges: the nearest obstacle is
+      // the wall straight ahead (the ground is 1.45 m below).
+      // Voxel centres: x = 1.05 .. 2.05 (the wall's column), y = -0.95 .. 0.95.
+      if (p[0] >= 1.0f && p[0] <= 2.1f && std::fabs(p[1]) <= 1.0f) {
+        const double exact_m = kWallX_m - p[0];
+        max_error_m = std::max(max_error_m, std::fabs(p[3] - exact_m));
+        ++compared_analytic;
+      }
+    }
+    EXPECT_EQ(compared_analytic, 11 * 20);
+    EXPECT_LE(max_error_m, 0.1) << "analytic distance to the wall, within a voxel";
+  }
+
+  EXPECT_EQ(node_->stop(SIGINT), 0) << node_->stderrText();
+  const std::string out = node_->stdoutText();
+  EXPECT_NE(out.find("esdf_published=5 last_sequence=20"), std::string::npos) << out;
+  EXPECT_NE(out.find("cloud_published=2 esdf_slice_published=2"), std::string::npos) << out;
 }
 
 TEST_F(PerceptionNodeTest, MalformedAndLateCloudsAreDroppedAndCountedAndTheNextValidOneWorks) {

@@ -72,5 +72,14 @@ TEST(ConfigReader, ErrorsNameTheKey) {
             std::string::npos);
 }
 
+TEST(ConfigReader, AComplexKeyIsAConfigErrorNotABadConversion) {
+  // GIVEN a section whose key is a list (found by tests/fuzz/fuzz_config)
+  ConfigReader r(YAML::Load("planner: {[1, 2]: 3}"), "");
+  ConfigReader planner = r.child("planner");
+  // THEN finish() names the section with a ConfigError (YAML::BadConversion escaped before)
+  EXPECT_NE(errorOf([&] { planner.finish(); }).find("planner: a key is a list or a map"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace trustfly

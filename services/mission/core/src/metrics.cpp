@@ -16,6 +16,13 @@ void MetricsRecorder::onPhysicsStep(double dt_s, const Eigen::Vector3d& referenc
   }
 }
 
+void MetricsRecorder::onInputs(std::uint64_t count) {
+  if (count == 0 && last_input_count_ > 0) return;
+  if (count < last_input_count_) input_session_base_ += last_input_count_;
+  last_input_count_ = count;
+  inputs_ = input_session_base_ + count;
+}
+
 bool MetricsRecorder::onState(double t_s, const Eigen::Vector3d& position_W) {
   if (reached_) {
     return true;

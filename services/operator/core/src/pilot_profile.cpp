@@ -188,6 +188,9 @@ std::vector<PilotProfile> parseRoot(const YAML::Node& root) {
   }
   // The root holds a list, which ConfigReader does not read: check its keys by hand.
   for (const auto& kv : root) {
+    if (!kv.first.IsScalar()) {
+      throw ConfigError("<root>: a key is a list or a map, not a name");
+    }
     const std::string key = kv.first.as<std::string>();
     if (key != "generator_seed" && key != "pilots") {
       throw ConfigError("unknown config key(s): " + key);

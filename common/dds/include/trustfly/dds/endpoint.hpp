@@ -35,6 +35,23 @@ void checkZeroCopyCapable(const std::string& topic, eprosima::fastdds::dds::Topi
 bool waitUntil(const std::function<bool()>& done, double timeout_s);
 }  // namespace detail
 
+// The type support every Writer / Reader registers: the generated one, except that a payload
+// Fast CDR cannot decode is a dropped sample (false) instead of an exception. The generated
+// deserialize catches only NotEnoughMemoryException; a bad encapsulation byte throws
+// BadParamException, which would escape into the caller of take() (a listener thread) and end
+// the process. Found by tests/fuzz/fuzz_messages.
+template <typename PubSubT>
+class CheckedType : public PubSubT {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      return PubSubT::deserialize(payload, data);
+    } catch (const std::exception&) {  // eprosima::fastcdr::exception::Exception and the like
+      return false;
+    }
+  }
+};
+
 // Every writer and reader of the participant with its number of matched remote endpoints, as
 // ("pub <topic>" | "sub <topic>", count), sorted: the `matched` member of a service's status.
 std::vector<std::pair<std::string, std::uint64_t>> matchedEndpoints(const Participant& participant);
@@ -47,7 +64,7 @@ class Writer {
   // `profile` overrides the registry's "<intent>_writer" (e.g. the benchmark's copy modes).
   Writer(Participant& participant, const TopicSpec<PubSubT>& spec, std::string profile = "")
       : spec_(spec) {
-    auto* type = new PubSubT();
+    auto* type = new CheckedType<PubSubT>();
     if (spec.zero_copy) {
       detail::checkZeroCopyCapable(spec.ddsName(), type);
     }
@@ -134,7 +151,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   Reader(Participant& participant, const TopicSpec<PubSubT>& spec, Callback on_sample = {},
          std::string profile = "", ReadMode mode = ReadMode::kDefault)
       : spec_(spec), on_sample_(std::move(on_sample)) {
-    auto* type = new PubSubT();
+    auto* type = new CheckedType<PubSubT>();
     if (spec.zero_copy) {
       detail::checkZeroCopyCapable(spec.ddsName(), type);
     }
@@ -198,6 +215,32 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
       reader_->return_loan(data, infos);
     }
     return n;
+  }
+
+  // kLoaned mode: takes at most ONE sample and calls fn on it in place (same validity rules as
+  // takeLoaned). Returns false when no sample was available. For a consumer that stops at the
+  // sample it waits for: samples that arrive meanwhile stay in the reader for the next call
+  // (takeLoaned would drain and lose them — e.g. the next tick's ESDF published while the
+  // lockstep planner still held this tick's).
+  template <typename F>
+  bool takeOneLoaned(F&& fn) {
+    eprosima::fastdds::dds::LoanableSequence<Message> data;
+    eprosima::fastdds::dds::SampleInfoSeq infos;
+    if (reader_->take(data, infos, 1) != ReturnCode_t::RETCODE_OK) {
+      return false;
+    }
+    for (eprosima::fastdds::dds::LoanableCollection::size_type i = 0; i < infos.length(); ++i) {
+      if (infos[i].valid_data && reader_->is_sample_valid(&data[i], &infos[i])) {
+        fn(data[i]);
+        if (!reader_->is_sample_valid(&data[i], &infos[i])) {
+          overwritten_.fetch_add(1);
+        }
+      } else if (infos[i].valid_data) {
+        overwritten_.fetch_add(1);
+      }
+    }
+    reader_->return_loan(data, infos);
+    return true;
   }
 
   // Samples announced by the middleware so far (data_available events for zero-copy topics).

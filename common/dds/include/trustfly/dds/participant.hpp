@@ -9,6 +9,16 @@
 //   - TRUSTFLY_DDS_PARTICIPANT_PROFILE=<name>      -> that profile (benchmarks, tests, security)
 // Profiles file: TRUSTFLY_QOS_PROFILES=<path>, else the repository's file compiled in.
 // Domain id: the constructor argument, else ROS_DOMAIN_ID, else 0.
+//
+// DDS Security (docs/security.md; material made by orchestration/security/make_security.sh):
+//   TRUSTFLY_DDS_SECURITY_DIR=<dir>   turns on authentication (PKI-DH), access control
+//                                     (Permissions) and encryption (AES-GCM-GMAC) for every
+//                                     participant of the process
+//   TRUSTFLY_DDS_IDENTITY=<name>      the identity folder <dir>/<name>/ to use; without it the
+//                                     identity is the participant name less its "trustfly-" or
+//                                     "trustfly_" prefix ("trustfly-planner" -> planner)
+// Security only adds dds.sec.* properties: the transports stay those of the chosen profile.
+// An unknown identity or a missing file throws DdsError naming it.
 #pragma once
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -32,11 +42,23 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A DdsError caused by configuration, not by the middleware at run time: an unknown QoS profile
+// name (TRUSTFLY_DDS_PARTICIPANT_PROFILE, a writer/reader profile), a missing or malformed
+// profiles file, a bad ROS_DOMAIN_ID / TRUSTFLY_DDS_NETWORK, a DDS Security set-up that names
+// missing files. Services exit with code 2 on it (service.hpp), as on a ConfigError.
+class DdsConfigError : public DdsError {
+ public:
+  using DdsError::DdsError;
+};
+
 struct ParticipantOptions {
   std::optional<int> domain_id;            // else ROS_DOMAIN_ID, else 0
   std::string name{"trustfly"};            // participant name shown in discovery tools
   std::string participant_profile;         // empty: chosen from the environment (see above)
   std::string profiles_file;               // empty: TRUSTFLY_QOS_PROFILES or the compiled-in file
+  // DDS Security; empty: TRUSTFLY_DDS_SECURITY_DIR / TRUSTFLY_DDS_IDENTITY (see above).
+  std::string security_dir;
+  std::string security_identity;
 
   static ParticipantOptions named(std::string participant_name) {
     ParticipantOptions o;
@@ -52,6 +74,20 @@ std::string profilesFileFromEnvironment();
 // Loads a profiles file once per process (idempotent); throws DdsError naming the file.
 void loadProfiles(const std::string& path);
 
+// The DDS Security files of one identity (file paths, absolute).
+struct SecurityFiles {
+  std::string identity;
+  std::string identity_ca, certificate, private_key;   // DDS:Auth:PKI-DH
+  std::string permissions_ca, governance, permissions; // DDS:Access:Permissions
+};
+// Resolves the identity (explicit, else TRUSTFLY_DDS_IDENTITY, else from the participant name)
+// and checks that every file exists; throws DdsError naming the identity or the missing file.
+SecurityFiles securityFiles(const std::string& security_dir, const std::string& identity,
+                            const std::string& participant_name);
+// The identity a participant name maps to: "trustfly-planner" / "trustfly_planner" -> "planner";
+// empty for other names.
+std::string identityFromParticipantName(const std::string& participant_name);
+
 class Participant {
  public:
   explicit Participant(const ParticipantOptions& options = {});
@@ -64,6 +100,8 @@ class Participant {
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   int domainId() const { return domain_id_; }
   const std::string& profile() const { return profile_; }
+  // The security identity in use, or empty when DDS Security is off.
+  const std::string& securityIdentity() const { return security_identity_; }
 
   // Registers the type (once) and creates the topic (once); the same Topic* on later calls.
   // Throws DdsError if the name is already bound to another type.
@@ -84,6 +122,7 @@ class Participant {
   int domain_id_{0};
   std::string profile_;
   std::string profiles_file_;
+  std::string security_identity_;
   std::mutex mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
 };

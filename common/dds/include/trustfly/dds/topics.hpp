@@ -57,6 +57,10 @@ inline const TopicSpec<LocalEsdfPubSubType> kLocalEsdf{
     "/trustfly/local_esdf", "bulk_zero_copy", true, "20 Hz", "trustfly-perception"};
 inline const TopicSpec<sensor_msgs::msg::PointCloud2PubSubType> kOccupancy{
     "/trustfly/occupancy", "ros2_default", false, "2 Hz", "trustfly-perception"};
+inline const TopicSpec<sensor_msgs::msg::PointCloud2PubSubType> kCloud{
+    "/trustfly/cloud", "ros2_default", false, "5 Hz (sim time)", "trustfly-perception"};
+inline const TopicSpec<sensor_msgs::msg::PointCloud2PubSubType> kEsdfSlice{
+    "/trustfly/esdf_slice", "ros2_default", false, "5 Hz (sim time)", "trustfly-perception"};
 inline const TopicSpec<TrustStatePubSubType> kTrustState{
     "/trustfly/trust_state", "state_stream", false, "20 Hz samples + 1 Hz updates",
     "trustfly-trust"};

@@ -75,7 +75,10 @@ class MetricsRecorder {
   void onTrust(double trust) { trust_sum_ += trust; ++trust_samples_; }
   void onPilotTrust(double trust) { pilot_trust_sum_ += trust; ++pilot_trust_samples_; }
   void onPlannerCycle(double total_ms, int result);
-  void onInputs(std::uint64_t count) { inputs_ = count; }
+  // The operator's running input count. A restarted operator counts again from 0: a count that
+  // falls to a value > 0 is a new operator session and adds to the earlier ones; a fall to 0 is
+  // ignored (a restarted planner echoes 0 until its first input arrives, then the old count).
+  void onInputs(std::uint64_t count);
   void onClearance(double clearance_m);
   void onCollisions(std::uint64_t count) { collisions_ = count; }
   void addRow(const TimelineRow& row) { rows_.push_back(row); }
@@ -102,6 +105,8 @@ class MetricsRecorder {
   std::uint64_t fallback_brake_{0};
   std::uint64_t stale_{0};
   std::uint64_t inputs_{0};
+  std::uint64_t input_session_base_{0};  // inputs of earlier operator sessions
+  std::uint64_t last_input_count_{0};
   std::uint64_t collisions_{0};
   double min_clearance_m_{1e9};
   std::vector<TimelineRow> rows_;

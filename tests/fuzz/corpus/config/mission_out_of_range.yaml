@@ -1,0 +1,2 @@
+mission:
+  state_period_s: -5

@@ -1,0 +1,2 @@
+perception: &a
+  local_map: *a

@@ -1,0 +1,2 @@
+planner:
+  bogus_key_m: 1.0

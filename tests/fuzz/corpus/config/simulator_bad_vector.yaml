@@ -1,0 +1,3 @@
+simulator:
+  start_position_m: [1.0, 2.0]
+  quadrotor: {mass_kg: 1e400}

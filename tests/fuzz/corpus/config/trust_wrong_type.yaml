@@ -1,0 +1,2 @@
+trust:
+  window_samples: [1, 2]
