@@ -8,7 +8,7 @@
 
 #include "trustfly/common/config.hpp"
 #include "trustfly/common/service.hpp"
-#include "trustfly/dds/endpoint.hpp"
+#include "trustfly/dds/service_main.hpp"
 #include "trustfly/dds/participant.hpp"
 #include "trustfly/operator/raw_terminal.hpp"
 
@@ -111,7 +111,7 @@ int main(int argc, char** argv) {
   }
 
   service::installSignalHandlers();
-  try {
+  return trustfly::dds::runGuarded("trustfly-operator", [&]() -> int {
     trustfly::dds::Participant participant(
         trustfly::dds::ParticipantOptions::named("trustfly-operator"));
     std::unique_ptr<op::OperatorNode> node;
@@ -153,21 +153,7 @@ int main(int argc, char** argv) {
     hooks.failed = [&] { return node->failed(); };
     hooks.failure = [&] { return node->failure(); };
     hooks.summary = [&] { return node->summary(); };
-    hooks.health = [&] {
-      service::Health h;
-      h.counters = service::countersFromSummary(node->summary());
-      h.matched = trustfly::dds::matchedEndpoints(participant);
-      return h;
-    };
+    hooks.health = [&] { return trustfly::dds::healthOf(node->summary(), participant); };
     return service::runNode(flags, hooks);
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "trustfly-operator: config error: %s\n", e.what());
-    return 2;
-  } catch (const trustfly::dds::DdsConfigError& e) {
-    std::fprintf(stderr, "trustfly-operator: config error: %s\n", e.what());
-    return 2;  // an unknown QoS profile, bad ROS_DOMAIN_ID, ...: configuration
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "trustfly-operator: %s\n", e.what());
-    return 1;
-  }
+  });
 }

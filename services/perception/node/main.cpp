@@ -8,7 +8,7 @@
 
 #include "trustfly/common/config.hpp"
 #include "trustfly/common/service.hpp"
-#include "trustfly/dds/endpoint.hpp"
+#include "trustfly/dds/service_main.hpp"
 #include "trustfly/mission/mission.hpp"
 
 #include <chrono>
@@ -64,7 +64,7 @@ int main(int argc, char** argv) {
   }
 
   service::installSignalHandlers();
-  try {
+  return trustfly::dds::runGuarded("trustfly-perception", [&]() -> int {
     trustfly::dds::Participant participant(
         trustfly::dds::ParticipantOptions::named("trustfly-perception"));
     trustfly::perception::PerceptionNode node(participant, options);
@@ -93,21 +93,7 @@ int main(int argc, char** argv) {
     hooks.failed = [&] { return node.failed(); };
     hooks.failure = [&] { return "runtime failure: " + node.failure(); };
     hooks.summary = [&] { return node.summary(); };
-    hooks.health = [&] {
-      service::Health h;
-      h.counters = service::countersFromSummary(node.summary());
-      h.matched = trustfly::dds::matchedEndpoints(participant);
-      return h;
-    };
+    hooks.health = [&] { return trustfly::dds::healthOf(node.summary(), participant); };
     return service::runNode(flags, hooks);
-  } catch (const trustfly::ConfigError& e) {
-    std::fprintf(stderr, "trustfly-perception: config error: %s\n", e.what());
-    return 2;
-  } catch (const trustfly::dds::DdsConfigError& e) {
-    std::fprintf(stderr, "trustfly-perception: config error: %s\n", e.what());
-    return 2;  // an unknown QoS profile, bad ROS_DOMAIN_ID, ...: configuration
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "trustfly-perception: %s\n", e.what());
-    return 1;
-  }
+  });
 }

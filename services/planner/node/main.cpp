@@ -6,7 +6,7 @@
 
 #include "trustfly/common/config.hpp"
 #include "trustfly/common/service.hpp"
-#include "trustfly/dds/endpoint.hpp"
+#include "trustfly/dds/service_main.hpp"
 #include "trustfly/planner/planner_config.hpp"
 
 #include <cstdio>
@@ -57,29 +57,9 @@ int main(int argc, char** argv) {
   }
 
   service::installSignalHandlers();
-  try {
+  return trustfly::dds::runGuarded("trustfly-planner", [&]() -> int {
     trustfly::planner_node::PlannerNode node(configs, options);
-    service::NodeHooks hooks;
-    hooks.start = [&] { node.start(); };
-    hooks.stop = [&] { node.stop(); };
-    hooks.failed = [&] { return node.failed(); };
-    hooks.failure = [&] { return node.failure(); };
-    hooks.summary = [&] { return node.summary(); };
-    hooks.health = [&] {
-      service::Health h;
-      h.counters = service::countersFromSummary(node.summary());
-      h.matched = trustfly::dds::matchedEndpoints(node.participant());
-      return h;
-    };
+    const service::NodeHooks hooks = trustfly::dds::nodeHooks(node);
     return service::runNode(flags, hooks);
-  } catch (const trustfly::ConfigError& e) {
-    std::fprintf(stderr, "trustfly-planner: config error: %s\n", e.what());
-    return 2;
-  } catch (const trustfly::dds::DdsConfigError& e) {
-    std::fprintf(stderr, "trustfly-planner: config error: %s\n", e.what());
-    return 2;  // an unknown QoS profile, bad ROS_DOMAIN_ID, ...: configuration
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "trustfly-planner: %s\n", e.what());
-    return 1;
-  }
+  });
 }

@@ -5,7 +5,7 @@
 
 #include "trustfly/common/config.hpp"
 #include "trustfly/common/service.hpp"
-#include "trustfly/dds/endpoint.hpp"
+#include "trustfly/dds/service_main.hpp"
 #include "trustfly/simulator/forest_generator.hpp"
 
 #include <chrono>
@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
   }
 
   service::installSignalHandlers();
-  try {
+  return trustfly::dds::runGuarded("trustfly-sim", [&]() -> int {
     trustfly::sim::SimNode node(configs, options);
     std::string why;
     if (!node.openCheckpoint(&why)) {
@@ -121,18 +121,10 @@ int main(int argc, char** argv) {
     };
     hooks.summary = [&] { return node.counters().line(); };
     hooks.health = [&] {
-      service::Health h;
-      h.counters = service::countersFromSummary(node.counters().line());
-      h.matched = trustfly::dds::matchedEndpoints(node.participant());
+      service::Health h = trustfly::dds::healthOf(node.counters().line(), node.participant());
       h.sim_time_s = node.simTime();
       return h;
     };
     return service::runNode(flags, hooks);
-  } catch (const trustfly::dds::DdsConfigError& e) {
-    std::fprintf(stderr, "trustfly-sim: config error: %s\n", e.what());
-    return 2;  // an unknown QoS profile, bad ROS_DOMAIN_ID, ...: configuration
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "trustfly-sim: %s\n", e.what());
-    return 1;
-  }
+  });
 }
