@@ -4,8 +4,10 @@
 # With --compare-batch, also the same flight in batch mode (trustfly-mission, every core in one
 # process), which must agree with the distributed one within the tolerances below (docs/loop.md:
 # same stages, same order). NOT part of the ctest entry yet: measured on 2026-12-15 the lockstep
-# distributed flight differs from the batch one by ~10-20 % in duration and inputs (issue 8 note),
-# so this check fails today; it is here so the fix can be verified with one command.
+# distributed flight differs from the batch one by ~10-20 % in duration and inputs, so this check
+# fails today. The timelines are identical up to t = 0.60 s; at 0.65 s y, vy and yaw differ at
+# the 1e-12 level (the wire's conversions of the state), and the closed loop amplifies that into
+# another flight. Once batch applies the same conversions the comparison can be made exact.
 #   usage: fly_both_methods.sh [BUILD_DIR] [--compare-batch]   (default: the repository's build/)
 set -uo pipefail
 root=$(cd "$(dirname "$0")/../../.." && pwd)
