@@ -315,12 +315,9 @@ class Supervisor:
                     return rc
             if run.state == "restarting" and time.monotonic() >= run.restart_at:
                 run.restarts += 1
-                err = self.start(run)
-                if err:
-                    self.reason = f"{run.svc.name}: {err}"
-                    self.say(self.reason)
-                    self.set_state(run, "failed")
-                    return EXIT_SERVICE_FAILED + run.svc.index
+                rc = self.start_or_fail(run)
+                if rc is not None:
+                    return rc
                 self.say(f"{run.svc.name} restarted (pid {run.pid}, restart {run.restarts})")
             if run.state == "starting" and run.alive() and self.check_ready(run):
                 self.set_state(run, "ready")
@@ -341,14 +338,21 @@ class Supervisor:
             return EXIT_TIMEOUT
         return None
 
+    def start_or_fail(self, run):
+        """Starts (or restarts) one service; on failure marks it failed and returns the exit code."""
+        err = self.start(run)
+        if not err:
+            return None
+        self.reason = f"{run.svc.name}: {err}"
+        self.say(self.reason)
+        self.set_state(run, "failed")
+        return EXIT_SERVICE_FAILED + run.svc.index
+
     def start_in_order(self):
         for run in self.runs:
-            err = self.start(run)
-            if err:
-                self.reason = f"{run.svc.name}: {err}"
-                self.say(self.reason)
-                self.set_state(run, "failed")
-                return EXIT_SERVICE_FAILED + run.svc.index
+            rc = self.start_or_fail(run)
+            if rc is not None:
+                return rc
             while run.state != "ready":
                 rc = self.poll_children()
                 rc = self.check_outside() if rc is None else rc
