@@ -1,5 +1,7 @@
 #include "trustfly/dds/convert.hpp"
 
+#include "trustfly/common/wire_time.hpp"
+
 #include <cmath>
 #include <cstdint>
 
@@ -19,21 +21,15 @@ bool finite(double v) { return std::isfinite(v); }
 bool validStamp(const builtin_interfaces::msg::Time& t) { return t.nanosec() < 1000000000u; }
 
 builtin_interfaces::msg::Time timeToMsg(double t_s) {
+  const WireTime w = splitWireTime(t_s);
   builtin_interfaces::msg::Time t;
-  const double sec = std::floor(t_s);
-  auto ns = static_cast<long long>(std::llround((t_s - sec) * 1e9));
-  long long s = static_cast<long long>(sec);
-  if (ns >= 1000000000LL) {
-    ns -= 1000000000LL;
-    ++s;
-  }
-  t.sec(static_cast<int32_t>(s));
-  t.nanosec(static_cast<uint32_t>(ns));
+  t.sec(w.sec);
+  t.nanosec(w.nanosec);
   return t;
 }
 
 double timeFromMsg(const builtin_interfaces::msg::Time& t) {
-  return static_cast<double>(t.sec()) + 1e-9 * static_cast<double>(t.nanosec());
+  return joinWireTime({t.sec(), t.nanosec()});
 }
 
 void toMsg(const VehicleStateSample& in, trustfly_msgs::msg::VehicleState* out) {

@@ -1,21 +1,18 @@
 #!/usr/bin/env bash
 # System test: a sparse-forest mission through the five real services over DDS (lockstep),
 # once with each method: the goal is reached with zero collisions, and the report is complete.
-# With --compare-batch, also the same flight in batch mode (trustfly-mission, every core in one
-# process), which must agree with the distributed one within the tolerances below (docs/loop.md:
-# same stages, same order). NOT part of the ctest entry yet: measured on 2026-12-15 the lockstep
-# distributed flight differs from the batch one by ~10-20 % in duration and inputs, so this check
-# fails today. The timelines are identical up to t = 0.60 s; at 0.65 s y, vy and yaw differ at
-# the 1e-12 level (the wire's conversions of the state), and the closed loop amplifies that into
-# another flight. Once batch applies the same conversions the comparison can be made exact.
+# With --compare-batch (on in ctest), also the same flight in batch mode (trustfly-mission, every
+# core in one process), which must agree with the distributed one EXACTLY (tolerance 0): every
+# metric and every timeline value, except what is wall time (planner cycle times) or private to
+# the synthetic pilot (its internal trust, which no message carries). The batch loop runs the same
+# stages in the same order on the values the wire delivers (docs/loop.md, "Batch and
+# distributed"), so any difference is a bug; the first differing timeline row is printed.
 #   usage: fly_both_methods.sh [BUILD_DIR] [--compare-batch]   (default: the repository's build/)
 set -uo pipefail
 root=$(cd "$(dirname "$0")/../../.." && pwd)
 build=${1:-${TRUSTFLY_BUILD_DIR:-$root/build}}
 compare_batch=0; [[ ${2:-} == --compare-batch ]] && compare_batch=1
 export TRUSTFLY_BUILD_DIR=$build
-# Agreement tolerances, relative: duration and distance 3 %, operator inputs 5 % (+2 inputs).
-tol_rel=0.03; tol_inputs_rel=0.05; tol_inputs_abs=2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail=0; passed=0
@@ -49,21 +46,26 @@ PY
        --seed 1 --out "$batch" --quiet > "$work/$method-batch.log" 2>&1; then
     echo "FAIL $method: batch flight failed"; tail -20 "$work/$method-batch.log"; fail=$((fail + 1)); continue
   fi
-  agree=$(/usr/bin/python3 - "$out/metrics.json" "$batch/metrics.json" $tol_rel $tol_inputs_rel $tol_inputs_abs <<'PY'
-import json, sys
-d, b = (json.load(open(p)) for p in sys.argv[1:3])
-tol, tol_in_rel, tol_in_abs = float(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5])
-problems, shown = [], []
-for key in ("duration_s", "distance_m"):
-    rel = abs(d[key] - b[key]) / max(abs(b[key]), 1e-9)
-    shown.append(f"{key} {d[key]:.2f} vs {b[key]:.2f}")
-    if rel > tol: problems.append(f"{key} differs by {100 * rel:.1f} % (> {100 * tol:.0f} %)")
-di, bi = d["num_inputs"], b["num_inputs"]
-shown.append(f"inputs {di} vs {bi}")
-if abs(di - bi) > tol_in_abs + tol_in_rel * bi: problems.append(f"num_inputs {di} vs {bi}")
-if d["reached_goal"] != b["reached_goal"]: problems.append("reached_goal differs")
-print(("; ".join(problems) + " | ") if problems else "ok: ", end="")
-print(", ".join(shown))
+  agree=$(/usr/bin/python3 - "$out" "$batch" <<'PY'
+import csv, json, os, sys
+dist, batch = sys.argv[1:3]
+wall_or_private = {"planner_cycle_ms_p50", "planner_cycle_ms_p99", "avg_pilot_trust",
+                   "planner_ms", "pilot_trust"}
+d, b = (json.load(open(os.path.join(p, "metrics.json"))) for p in (dist, batch))
+problems = [f"{k}: {d.get(k)} vs {b.get(k)}" for k in sorted(set(d) | set(b))
+            if k not in wall_or_private and d.get(k) != b.get(k)]
+rows = [list(csv.DictReader(open(os.path.join(p, "timeline.csv")))) for p in (dist, batch)]
+if len(rows[0]) != len(rows[1]):
+    problems.append(f"timeline rows {len(rows[0])} vs {len(rows[1])}")
+for i, (rd, rb) in enumerate(zip(*rows)):
+    cols = [k for k in rd if k not in wall_or_private and rd[k] != rb.get(k)]
+    if cols:
+        problems.append(f"timeline row {i + 1} (t = {rd['t_s']} s) first differs in "
+                        + ", ".join(f"{k} {rd[k]} vs {rb.get(k)}" for k in cols[:4]))
+        break
+shown = f"{d['duration_s']:.2f} s, {d['distance_m']:.2f} m, {d['num_inputs']} inputs, {len(rows[0])} rows"
+print(("; ".join(problems[:6]) + " | ") if problems else "ok: identical, ", end="")
+print(shown)
 PY
 )
   if [[ $agree == ok* ]]; then echo "PASS $method distributed = batch: $agree"; passed=$((passed + 1));

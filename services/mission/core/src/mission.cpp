@@ -1,6 +1,7 @@
 #include "trustfly/mission/mission.hpp"
 
 #include "trustfly/common/config.hpp"
+#include "trustfly/common/wire_time.hpp"
 #include "trustfly/simulator/forest_generator.hpp"
 
 #include <cmath>
@@ -85,21 +86,26 @@ MissionResult runBatchMission(const MissionSetup& setup, const MissionConfigs& c
       std::max(1, static_cast<int>(std::lround(loop.state_period_s / sim.stepSize())));
   std::string error;
   for (std::uint64_t n = 0;; ++n) {
-    const VehicleStateSample state = vehicleStateOf(sim, n);
-    const bool done = recorder.onState(state.time_s, state.position_W);
+    // The stages see the state as the services read it off the wire (its stamp split into
+    // seconds + nanoseconds); the metrics see the sim's own time, as the sim service records it.
+    const VehicleStateSample truth = vehicleStateOf(sim, n);
+    VehicleStateSample state = truth;
+    state.time_s = wireTime(truth.time_s);
+    const bool done = recorder.onState(truth.time_s, truth.position_W);
     recorder.onClearance(sim.clearance());
     recorder.onCollisions(sim.collisionCount());
-    if (done || state.time_s >= loop.timeout_s || !sim.ok()) {
+    if (done || truth.time_s >= loop.timeout_s || !sim.ok()) {
       break;
     }
     if (n % static_cast<std::uint64_t>(loop.cycle_every_states) == 0) {
       // The data flow of one 20 Hz cycle, in the order the services see it (docs/loop.md):
       // cloud -> ESDF -> trust sample; pilot; planner -> trajectory to the simulator.
       sim.captureDepth(&frame);
-      if (perception.integrate(frame.time_s, frame.position_W,
+      const double cloud_stamp_s = wireTime(frame.time_s);
+      if (perception.integrate(cloud_stamp_s, frame.position_W,
                                frame.points_W.empty() ? nullptr : frame.points_W.front().data(),
                                frame.points_W.size(), frame.position_W, &error) &&
-          perception.computeEsdf(frame.time_s, n, esdf.data(), esdf.size(), &meta)) {
+          perception.computeEsdf(cloud_stamp_s, n, esdf.data(), esdf.size(), &meta)) {
         have_esdf = view.reset(esdf.data(), meta.size, meta.origin_W, meta.resolution_m);
       }
       const TrustSnapshot& t = trust.sample(state.time_s, n, state, have_esdf ? &view : nullptr);
@@ -126,7 +132,7 @@ MissionResult runBatchMission(const MissionSetup& setup, const MissionConfigs& c
       }
       if (setup.keep_timeline) {
         TimelineRow row;
-        row.t_s = state.time_s;
+        row.t_s = truth.time_s;
         row.position_W = state.position_W;
         row.velocity_W = state.velocity_W;
         row.yaw_rad = state.yaw_rad;
