@@ -2,6 +2,7 @@
 // the hard check, a start already inside the margin can still escape, and a current trajectory
 // invalidated by a newly seen obstacle is replaced by a brake instead of being kept.
 #include <trustfly/planner/planner.hpp>
+#include <trustfly/planner/primitive.hpp>
 
 #include <gtest/gtest.h>
 
@@ -117,6 +118,67 @@ TEST(PlannerEmergencyBrake, TrajectoryInvalidatedByANewlySeenTreeIsReplacedByABr
   EXPECT_EQ(r.status.fallback, Fallback::kBrake);
   EXPECT_GT(minDistanceAlong(r.trajectory, seen), 0.0);
   EXPECT_LT(r.trajectory.evaluate(r.trajectory.endTime(), 1)->norm(), 1e-6);
+}
+
+// The largest velocity component against v0 and the largest speed along a trajectory.
+struct BrakeMotion {
+  double most_reversed_mps{0.0};
+  double top_speed_mps{0.0};
+};
+BrakeMotion motionAlong(const Trajectory& traj, const Eigen::Vector3d& v0) {
+  BrakeMotion m;
+  for (double t = traj.startTime(); t <= traj.endTime() + 1e-9; t += 0.005) {
+    const Eigen::Vector3d v = *traj.evaluate(t, 1);
+    m.most_reversed_mps = std::max(m.most_reversed_mps, -v.dot(v0.normalized()));
+    m.top_speed_mps = std::max(m.top_speed_mps, v.norm());
+  }
+  return m;
+}
+
+TEST(PlannerEmergencyBrake, BrakeFromAnInheritedJerkNeverFliesBackwards) {
+  // GIVEN the start a short emergency brake hands over 30 ms in (seen in a dense-forest flight):
+  // 0.26 m from a wall ahead, slowing at 2.6 m/s^2 with a jerk of -99 m/s^3. A plain 0.9 s brake
+  // from it swings through zero and flies backwards at ~2 m/s (the largest-clearance brake)
+  const AnalyticForestField field(wallAt(10.0 + 0.26));
+  PlannerInput in;
+  in.start.state.position_W = {10.0, 0.0, 1.5};
+  in.start.state.velocity_W = {0.48, 0.17, 0.0};
+  in.start.state.acceleration_W = {-2.54, -0.75, 0.0};
+  in.start.state.jerk_W = {-91.8, -36.7, 0.0};
+  in.command = {0.55, 0.0, 0.0};
+  in.field = &field;
+  const Eigen::Vector3d v0 = in.start.state.velocity_W;
+  {
+    const Trajectory plain(0.0, {PolynomialPiece{
+                                    0.9, PrimitiveSolver(0.9).solve(in.start.state, Eigen::Vector3d::Zero())}});
+    ASSERT_GT(motionAlong(plain, v0).most_reversed_mps, 1.0);
+  }
+  // WHEN planning, then re-planning every 50 ms from the published trajectory (30 ms latency),
+  // as the closed loop does, for 1 s
+  Planner planner{PlannerConfig{}};
+  Trajectory current;
+  int brakes = 0;
+  for (int cycle = 0; cycle < 20; ++cycle) {
+    if (cycle > 0) {
+      in.start = replanStartState(current, current.startTime() + 0.02, 0.03, FlatOutput{}, 0.0);
+      in.current = &current;
+    }
+    const PlanResult r = planner.plan(in);
+    ASSERT_TRUE(r.has_trajectory) << "cycle " << cycle;
+    // THEN every brake slows down without turning back or speeding up, and every published
+    // trajectory (brake or, once stopped, a path found around the wall) keeps the body clear
+    if (r.status.fallback == Fallback::kBrake) {
+      ++brakes;
+      const BrakeMotion m = motionAlong(r.trajectory, v0);
+      // (each brake may deviate by the planner's 0.1 m/s slack from ITS start velocity; near rest
+      // that start has turned a little, so the bound against the first one is 0.2 m/s)
+      EXPECT_LT(m.most_reversed_mps, 0.2) << "cycle " << cycle;
+      EXPECT_LT(m.top_speed_mps, v0.norm() + 0.1 + 1e-9) << "cycle " << cycle;
+    }
+    EXPECT_GT(minDistanceAlong(r.trajectory, field), 0.2) << "cycle " << cycle;
+    current = r.trajectory;
+  }
+  EXPECT_GE(brakes, 2);
 }
 
 }  // namespace

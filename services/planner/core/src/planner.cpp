@@ -41,6 +41,21 @@ const char* toString(PlanError error) {
 
 namespace {
 
+// A brake that only slows down: sampled every T/32, the velocity never turns against the start
+// velocity and the speed never exceeds the start speed, each by more than kBrakeSlackMps (what a
+// start acceleration towards the obstacle adds before the brake takes over).
+constexpr double kBrakeSlackMps = 0.1;
+bool isStoppingBrake(const PieceCoeffs& coeffs, double T, const Eigen::Vector3d& v0) {
+  const double speed0 = v0.norm();
+  constexpr int kSamples = 32;
+  for (int i = 1; i <= kSamples; ++i) {
+    const Eigen::Vector3d v = evaluatePiece(coeffs, T * i / kSamples, 1);
+    if (v.norm() > speed0 + kBrakeSlackMps) return false;
+    if (speed0 > 1e-9 && v.dot(v0) / speed0 < -kBrakeSlackMps) return false;
+  }
+  return true;
+}
+
 double nowMs() {
   return std::chrono::duration<double, std::milli>(
              std::chrono::steady_clock::now().time_since_epoch())
@@ -295,7 +310,7 @@ bool Planner::optimizePath(int node, const StartState& start, const DistanceFiel
 bool Planner::buildBrake(const StartState& start, const DistanceField& field, Trajectory* out,
                          PlannerStatus* status) {
   // Stop with zero velocity, acceleration, jerk and snap (eq. 21 with u = 0); try longer
-  // durations until one passes the hard check.
+  // durations until one stops without turning back (isStoppingBrake) and passes the hard check.
   const double speed = start.state.velocity_W.norm();
   const double nominal =
       std::max(config_.brake_duration_min_s, 2.0 * speed / config_.safety.max_acceleration_mps2);
@@ -307,34 +322,47 @@ bool Planner::buildBrake(const StartState& start, const DistanceField& field, Tr
     const double T = nominal * factor;
     const PrimitiveSolver solver(T);
     const PieceCoeffs coeffs = solver.solve(start.state, Eigen::Vector3d::Zero());
-    if (checker_.checkPiece(field, coeffs, T, true) == SafetyViolation::kNone) {
+    if (isStoppingBrake(coeffs, T, start.state.velocity_W) &&
+        checker_.checkPiece(field, coeffs, T, true) == SafetyViolation::kNone) {
       *out = Trajectory(start.time_s, {PolynomialPiece{T, coeffs}});
       status->brake_min_distance_m = checker_.minDistance(field, coeffs, T);
       return out->isValid();
     }
-    const double d = checker_.minDistance(field, coeffs, T);
-    // Ties go to the shorter brake (stops sooner, stays closer to the observed start).
-    if (d > best_distance + 1e-6) {
-      best_distance = d;
-      best_T = T;
-      best_coeffs = coeffs;
-    }
   }
-  // Emergency candidates also include the shortest brakes the acceleration limit allows (below
-  // brake_duration_min_s): when the start is already close, stopping sooner is what keeps the
-  // distance. Dynamics are not checked here (the tracker saturates; a contact is worse).
+  // Emergency candidates (none above passed the hard check). They start from the same position,
+  // velocity and acceleration but with jerk and snap released: a start taken from the previous
+  // emergency brake carries its jerk (tens of m/s^3 for a short one), and a brake inheriting it
+  // swings the velocity through zero and flies backwards, blind (the camera looks ahead), which
+  // the largest-clearance rule below would otherwise prefer. So a candidate that reverses or
+  // speeds up is never taken (isStoppingBrake); if none from that start stops monotonically, the
+  // start acceleration is released too (then every candidate does). Durations: the shortest
+  // brakes the acceleration limit allows (below brake_duration_min_s: when the start is already
+  // close, stopping sooner is what keeps the distance), then the nominal ones; ties go to the
+  // shorter. Dynamics are not checked otherwise (the tracker saturates; a contact is worse).
   const double shortest = std::max(0.2, 2.0 * speed / config_.safety.max_acceleration_mps2);
-  for (const double factor : kFactors) {
-    const double T = shortest * factor;
-    if (T >= nominal - 1e-9) break;  // already tried above
+  FlatOutput released = start.state;
+  released.jerk_W.setZero();
+  released.snap_W.setZero();
+  auto consider = [&](double T) {
     const PrimitiveSolver solver(T);
-    const PieceCoeffs coeffs = solver.solve(start.state, Eigen::Vector3d::Zero());
+    const PieceCoeffs coeffs = solver.solve(released, Eigen::Vector3d::Zero());
+    if (!isStoppingBrake(coeffs, T, released.velocity_W)) return;
     const double d = checker_.minDistance(field, coeffs, T);
     if (d > best_distance + 1e-6) {
       best_distance = d;
       best_T = T;
       best_coeffs = coeffs;
     }
+  };
+  for (int release_acceleration = 0; release_acceleration < 2 && best_T == 0.0;
+       ++release_acceleration) {
+    if (release_acceleration == 1) released.acceleration_W.setZero();
+    for (const double factor : kFactors) {
+      const double T = shortest * factor;
+      if (T >= nominal - 1e-9) break;
+      consider(T);
+    }
+    for (const double factor : kFactors) consider(nominal * factor);
   }
   // Emergency brake: nothing passes the hard check (the start is inside the margin, or an
   // obstacle was just seen within the stopping distance). Publishing nothing would leave the
