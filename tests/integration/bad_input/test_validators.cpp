@@ -3,6 +3,7 @@
 // reason (and that the valid message passes, so a validator that rejects everything fails).
 #include "trustfly/dds/convert.hpp"
 #include "trustfly/dds/endpoint.hpp"
+#include "trustfly/common/wire_time.hpp"
 
 #include <gtest/gtest.h>
 
@@ -297,6 +298,50 @@ TEST(Validators, VehicleStateRejectsBadStampsNonFiniteFieldsAndNonUnitQuaternion
   broken.orientation().w(0.5);
   EXPECT_FALSE(fromMsg(broken, &out, &why));
   EXPECT_NE(why.find("quaternion"), std::string::npos);
+}
+
+TEST(WireConversions, StampsReadBackAsWireTimeAndEverythingElseExactly) {
+  // The batch mission relies on this (docs/loop.md, "Batch and distributed"): the stamp is the
+  // one lossy conversion, and wireTime() is exactly what a reader gets back.
+  int inexact = 0;
+  for (std::uint64_t n = 0; n <= 360000; ++n) {  // every 10 ms state tick of an hour
+    const double t = static_cast<double>(n) * 0.01;
+    const double back = timeFromMsg(timeToMsg(t));
+    ASSERT_EQ(back, wireTime(t)) << "t = " << t;
+    ASSERT_NEAR(back, t, 1e-9);
+    if (back != t) ++inexact;
+  }
+  EXPECT_GT(inexact, 0);  // the split does change some stamps (why batch must apply it)
+  const auto carried = timeToMsg(1.9999999999);
+  EXPECT_EQ(carried.sec(), 2);
+  EXPECT_EQ(carried.nanosec(), 0u);
+
+  VehicleStateSample s;
+  s.time_s = 0.07 + 0.58;  // 0.65 from a running sum, not the nearest double to 0.65
+  s.sequence = 65;
+  s.position_W = {1.0 / 3.0, -2.0 / 7.0, 1.1};
+  s.velocity_W = {0.1, std::sqrt(2.0), -1e-17};
+  s.acceleration_W = {3.3, -0.0, 1e300};
+  s.attitude_WB = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()));
+  s.body_rates_B = {0.01, -0.02, 0.7};
+  s.yaw_rad = -3.1;
+  s.collision_count = 2;
+  s.failsafe_hover = true;
+  trustfly_msgs::msg::VehicleState m;
+  toMsg(s, &m);
+  VehicleStateSample out;
+  std::string why;
+  ASSERT_TRUE(fromMsg(m, &out, &why)) << why;
+  EXPECT_EQ(out.time_s, wireTime(s.time_s));
+  EXPECT_EQ(out.sequence, s.sequence);
+  EXPECT_EQ(out.position_W, s.position_W);
+  EXPECT_EQ(out.velocity_W, s.velocity_W);
+  EXPECT_EQ(out.acceleration_W, s.acceleration_W);
+  EXPECT_EQ(out.attitude_WB.coeffs(), s.attitude_WB.coeffs());
+  EXPECT_EQ(out.body_rates_B, s.body_rates_B);
+  EXPECT_EQ(out.yaw_rad, s.yaw_rad);
+  EXPECT_EQ(out.collision_count, s.collision_count);
+  EXPECT_EQ(out.failsafe_hover, s.failsafe_hover);
 }
 
 TEST(Validators, UndecodablePayloadsAreDroppedNotThrown) {
