@@ -68,7 +68,11 @@ MissionResult runBatchMission(const MissionSetup& setup, const MissionConfigs& c
 
   simulator::Simulator sim(configs.simulator, result.world);
   sim.setTrackMinClearance(true);
-  PerceptionStage perception(configs.perception.local_map);
+  // The global map (the OctoMap the service saves as map.bt) is write-only for the ESDF: batch
+  // writes no map.bt, so it keeps none (the ESDF is the same, bit for bit; ~4 % of a flight).
+  perception::LocalMapper::Config local_map = configs.perception.local_map;
+  local_map.global_map.enabled = false;
+  PerceptionStage perception(local_map);
   std::vector<float> esdf(perception::kLocalEsdfCapacityFloats);
   EsdfMeta meta;
   EsdfView view;
