@@ -21,7 +21,8 @@ DISPLAY_TYPES = {
     "rviz_default_plugins/PointCloud2": "sensor_msgs::msg::PointCloud2PubSubType",
 }
 REQUIRED_TOPICS = {"/trustfly/odom", "/trustfly/planned_path", "/trustfly/candidate_paths",
-                   "/trustfly/forest", "/trustfly/occupancy"}
+                   "/trustfly/forest", "/trustfly/occupancy", "/trustfly/cloud",
+                   "/trustfly/esdf_slice"}
 
 
 def registry(topics_hpp_text):
