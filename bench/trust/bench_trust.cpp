@@ -5,17 +5,22 @@
 // EsdfView exactly as the planner's TrustModelPredictor reads the published ESDF.
 //
 // Variants, all in one run (the machine is shared: ratios are side by side):
-//   headline   trust::predictAverageTrust(..., const DistanceField&) on the EsdfView: the
-//              production entry point (dense-grid sphere kernel at the best SIMD level the CPU
-//              has: AVX-512, AVX2 or scalar; grid_kernel_level says which).
-//   avx2, scalar  the same with the kernel capped at that level (bit-identical results).
+//   headline   trust::predictAverageTrust(..., const DistanceField&) on the EsdfView with the
+//              default TrustConfig (= services/trust/config/trust.yaml: prediction.mode fast,
+//              what the planner runs): the fast kernel where the CPU has AVX-512F, else exact.
+//   exact      the same with prediction.mode exact (dense-grid sphere kernel at the best SIMD
+//              level the CPU has: AVX-512, AVX2 or scalar; grid_kernel_level says which); the
+//              oracle: max_abs_trust_error = max |fast - exact| over the 200 candidates and the
+//              200 tree leaves.
+//   avx2, scalar  exact, with the kernel capped at that level (bit-identical results).
 //   generic    the same model and paths through a per-query field class (inlined, `final`): the
 //              per-sphere code path every non-grid field takes (the pre-kernel algorithm).
 //   virtual    the per-query path through the DistanceField interface (virtual call per query).
 //   nearest    per-query, nearest-voxel reads (an approximation, for reference only).
 //   tree       shared prefixes: a tree whose 200 root-to-leaf paths have 40 samples each (4 edges
 //              of 10, branching 5 x 5 x 4 x 2 = 330 edges), every edge predicted once from its
-//              parent (predictTrustSegment); compared with the same 200 leaf paths predicted whole.
+//              parent (predictTrustSegment); compared with the same 200 leaf paths predicted whole
+//              (fast, as the planner; tree_exact: the same tree in exact mode).
 // Flags: --json PATH, --repeats N (default 300), --only NAME (run one variant: for callgrind).
 #include <Eigen/Core>
 
@@ -212,7 +217,9 @@ int main(int argc, char** argv) {
   }
   const int leaves = edges - leaf_begin;
 
-  const TrustConfig config;
+  const TrustConfig config;  // prediction.mode fast (the default)
+  TrustConfig exact_config = config;
+  exact_config.prediction = trustfly::trust::PredictionMode::kExact;
   const trustfly::trust::TrustModel model(config);
   TrustState start = model.initialState();
   for (int i = 0; i < 13; ++i) {  // mid-window, like a live state
@@ -256,7 +263,15 @@ int main(int argc, char** argv) {
     });
   });
   const std::vector<double> headline_wall_ms = wall_ms;
-  // (a') the same with the sphere kernel capped at AVX2 and at scalar code.
+  // (a'') the exact mode (the oracle of the fast kernel).
+  const auto exact_ms = measure("exact", [&] {
+    return paths([&](size_t k) {
+      return trustfly::trust::predictAverageTrust(exact_config, start, &positions[k],
+                                                  &velocities[k], &yaws[k], kSamples,
+                                                  as_interface);
+    });
+  });
+  // (a') exact, with the sphere kernel capped at AVX2 and at scalar code.
   namespace td = trustfly::trust::detail;
   const td::GridSimd best = td::gridSimd();
   auto at_level = [&](td::GridSimd level, const char* name) {
@@ -264,7 +279,7 @@ int main(int argc, char** argv) {
     if (td::setGridSimd(level) == level && level != best) {
       ms = measure(name, [&] {
         return paths([&](size_t k) {
-          return trustfly::trust::predictAverageTrust(config, start, &positions[k],
+          return trustfly::trust::predictAverageTrust(exact_config, start, &positions[k],
                                                       &velocities[k], &yaws[k], kSamples,
                                                       as_interface);
         });
@@ -301,11 +316,11 @@ int main(int argc, char** argv) {
   // (e) tree: every edge once from its parent's prediction (parents precede children).
   std::vector<TrustPrediction> node(static_cast<size_t>(edges));
   const TrustPrediction root = trustfly::trust::startPrediction(start);
-  auto run_tree = [&] {
+  auto run_tree_with = [&](const TrustConfig& c) {
     for (int e = 0; e < edges; ++e) {
       const size_t k = static_cast<size_t>(e * kEdgeSamples);
       const int par = parent[static_cast<size_t>(e)];
-      trustfly::trust::predictTrustSegment(config, par < 0 ? root : node[static_cast<size_t>(par)],
+      trustfly::trust::predictTrustSegment(c, par < 0 ? root : node[static_cast<size_t>(par)],
                                            &edge_p[k], &edge_v[k], &edge_yaw[k], kEdgeSamples,
                                            as_interface, &node[static_cast<size_t>(e)]);
     }
@@ -315,6 +330,7 @@ int main(int argc, char** argv) {
     }
     return sum;
   };
+  auto run_tree = [&] { return run_tree_with(config); };
   auto run_leaves_whole = [&] {
     double sum = 0.0;
     for (int i = 0; i < leaves; ++i) {
@@ -325,6 +341,7 @@ int main(int argc, char** argv) {
     return sum;
   };
   const auto tree_ms = measure("tree", run_tree);
+  const auto tree_exact_ms = measure("tree_exact", [&] { return run_tree_with(exact_config); });
   const auto tree_whole_ms = measure("tree_whole", run_leaves_whole);
   // Exactness of the tree form: every leaf's average equals its whole-path prediction.
   // (Skipped with --only, so a callgrind run counts one variant only.)
@@ -337,12 +354,31 @@ int main(int argc, char** argv) {
         config, start, &leaf_p[k], &leaf_v[k], &leaf_yaw[k], 4 * kEdgeSamples, as_interface);
     tree_mismatches += node[static_cast<size_t>(leaf_begin + i)].averageTrust() == whole ? 0 : 1;
   }
-  // Exactness of the grid kernel: same result as the per-query path, path by path.
+  // Error of the fast mode against the exact one: the 200 candidates and the 200 tree leaves.
+  double max_abs_trust_error = 0.0;
+  for (int c = 0; verify && c < kPaths; ++c) {
+    const size_t k = static_cast<size_t>(c * kSamples);
+    const double fast = trustfly::trust::predictAverageTrust(
+        config, start, &positions[k], &velocities[k], &yaws[k], kSamples, as_interface);
+    const double exact = trustfly::trust::predictAverageTrust(
+        exact_config, start, &positions[k], &velocities[k], &yaws[k], kSamples, as_interface);
+    max_abs_trust_error = std::max(max_abs_trust_error, std::abs(fast - exact));
+  }
+  for (int i = 0; verify && i < leaves; ++i) {
+    const size_t k = static_cast<size_t>(i * 4 * kEdgeSamples);
+    const double fast = trustfly::trust::predictAverageTrust(
+        config, start, &leaf_p[k], &leaf_v[k], &leaf_yaw[k], 4 * kEdgeSamples, as_interface);
+    const double exact =
+        trustfly::trust::predictAverageTrust(exact_config, start, &leaf_p[k], &leaf_v[k],
+                                             &leaf_yaw[k], 4 * kEdgeSamples, as_interface);
+    max_abs_trust_error = std::max(max_abs_trust_error, std::abs(fast - exact));
+  }
+  // Exactness of the grid kernel (exact mode): same result as the per-query path.
   int kernel_mismatches = 0;
   for (int c = 0; verify && c < kPaths; ++c) {
     const size_t k = static_cast<size_t>(c * kSamples);
     kernel_mismatches +=
-        trustfly::trust::predictAverageTrust(config, start, &positions[k], &velocities[k],
+        trustfly::trust::predictAverageTrust(exact_config, start, &positions[k], &velocities[k],
                                              &yaws[k], kSamples, as_interface) ==
                 trustfly::trust::predictAverageTrustWith(config, start, &positions[k],
                                                          &velocities[k], &yaws[k], kSamples,
@@ -365,6 +401,11 @@ int main(int argc, char** argv) {
     report.metric("predict_200x40_wall_ms_p50", median(headline_wall_ms));
     report.metric("ns_per_query_p50", median(headline_ms) * 1e6 / queries);
   }
+  metric("predict_200x40_exact_ms_p50", exact_ms);
+  if (!exact_ms.empty()) report.metric("predict_200x40_exact_ms_p99", percentile(exact_ms, 99.0));
+  report.metric("prediction_fast",
+                config.prediction == trustfly::trust::PredictionMode::kFast ? 1.0 : 0.0);
+  if (verify) report.metric("max_abs_trust_error", max_abs_trust_error);
   metric("predict_200x40_avx2_kernel_ms_p50", avx2_ms);
   metric("predict_200x40_scalar_kernel_ms_p50", scalar_ms);
   report.metric("grid_kernel_level", static_cast<double>(best));  // 0 scalar, 1 AVX2, 2 AVX-512
@@ -372,6 +413,7 @@ int main(int argc, char** argv) {
   metric("predict_200x40_virtual_ms_p50", virtual_ms);
   metric("predict_200x40_nearest_ms_p50", nearest_ms);
   metric("predict_tree_200x40_ms_p50", tree_ms);
+  metric("predict_tree_200x40_exact_ms_p50", tree_exact_ms);
   metric("predict_tree_200x40_whole_paths_ms_p50", tree_whole_ms);
   report.metric("field_queries_per_run", queries);
   report.metric("tree_edges", edges);
@@ -386,15 +428,19 @@ int main(int argc, char** argv) {
                 {"ns/sample", Report::fmt(median(ms) * 1e6 / samples, 1)},
                 {"goal [ms]", "0.5"}});
   };
-  row("EsdfView, grid kernel (headline)", headline_ms, kPaths * kSamples);
-  row("EsdfView, grid kernel capped at AVX2", avx2_ms, kPaths * kSamples);
-  row("EsdfView, grid kernel, scalar", scalar_ms, kPaths * kSamples);
+  row("EsdfView, default = fast (headline)", headline_ms, kPaths * kSamples);
+  row("EsdfView, exact, best SIMD level", exact_ms, kPaths * kSamples);
+  row("EsdfView, exact, capped at AVX2", avx2_ms, kPaths * kSamples);
+  row("EsdfView, exact, scalar", scalar_ms, kPaths * kSamples);
   row("per-query field, inlined", generic_ms, kPaths * kSamples);
   row("per-query field, DistanceField interface", virtual_ms, kPaths * kSamples);
   row("per-query field, nearest voxel (approx.)", nearest_ms, kPaths * kSamples);
   row("tree 200 leaves x 40, per edge (shared prefixes)", tree_ms, edges * kEdgeSamples);
+  row("tree 200 leaves x 40, per edge, exact", tree_exact_ms, edges * kEdgeSamples);
   row("tree 200 leaves x 40, each leaf path whole", tree_whole_ms, leaves * 4 * kEdgeSamples);
-  std::fprintf(stderr, "checksum %.6f, tree mismatches %d, kernel mismatches %d\n",
-               checksum / repeats, tree_mismatches, kernel_mismatches);
+  std::fprintf(stderr,
+               "checksum %.6f, tree mismatches %d, kernel mismatches %d, max |fast - exact| "
+               "%.3g\n",
+               checksum / repeats, tree_mismatches, kernel_mismatches, max_abs_trust_error);
   return report.finish(argc, argv) != 0 || tree_mismatches != 0 || kernel_mismatches != 0 ? 1 : 0;
 }

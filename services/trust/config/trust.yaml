@@ -28,3 +28,11 @@ trust:
     rate_increase: 0.09       # α_h^+, Table 2
     rate_decrease: 0.42       # α_h^-, Table 2
     dead_band: 0.001          # |Δ*P| <= dead_band counts as Δ*P = 0 in eq. (7)
+  prediction:
+    # How the planner's forward prediction (T(ξ) of eq. (25), predictAverageTrust on the ESDF
+    # grid) evaluates S and F. fast: the visibility spheres read in float, 16 samples per vector,
+    # polynomial sin/cos/exp (AVX-512F CPUs; elsewhere it runs exact); |T(ξ) fast - exact|
+    # measured <= 3e-8, asserted <= 2e-7 (tests/unit/trust/test_trust_fast_prediction.cpp).
+    # exact: bit-identical to the online filter's sampling. The trust service itself is always
+    # exact.
+    mode: fast                # fast | exact

@@ -118,8 +118,10 @@ TEST_F(GridKernel, SampleFactorsEqualPerQueryPathBitForBit) {
 }
 
 TEST_F(GridKernel, PredictionsAndTreeSegmentsEqualPerQueryPath) {
-  // GIVEN a mid-window start state and 30 arcs of 45 samples through the forest
-  const TrustConfig config;
+  // GIVEN a mid-window start state and 30 arcs of 45 samples through the forest, exact mode
+  // (the fast mode has its own test: test_trust_fast_prediction.cpp)
+  TrustConfig config;
+  config.prediction = PredictionMode::kExact;
   const PerQuery reference(forest.grid);
   TrustState start = initialTrustState(config);
   for (int i = 0; i < 9; ++i) addTrustSample(config, &start, 0.8, 0.7, 0.05 * i);
@@ -154,6 +156,50 @@ TEST_F(GridKernel, PredictionsAndTreeSegmentsEqualPerQueryPath) {
       ASSERT_EQ(end_fast.window_visibility, end_slow.window_visibility);
       ASSERT_EQ(e3.averageTrust(), fast);
       ASSERT_EQ(e3.end.window_safety, end_fast.window_safety);
+    }
+  }
+}
+
+TEST_F(GridKernel, PredictionKernelEqualsPerSampleFactorsAtEveryLevel) {
+  // GIVEN random samples inside, near and outside the window (lines that leave it), in chunks of
+  // 1..64 (the prediction's kernel puts 8 samples in a vector at AVX-512), exact mode
+  TrustConfig config;
+  config.prediction = PredictionMode::kExact;
+  detail::GridGeometry g;
+  ASSERT_TRUE(detail::makeGridGeometry(forest.grid, &g));
+  std::mt19937 rng(19);
+  std::uniform_real_distribution<double> ux(-2.0, 6.5), uy(-3.5, 3.5), uz(0.0, 2.5),
+      uv(-2.0, 2.0), uyaw(-4.0, 4.0);
+  for (const int spheres : {20, 7, 1, 64}) {
+    config.visibility_spheres = spheres;
+    const detail::SphereTable table = detail::makeSphereTable(config);
+    for (const detail::GridSimd level : levels()) {
+      detail::setGridSimd(level);
+      int partial = 0;
+      for (int c = 0; c < 60; ++c) {
+        const int n = 1 + static_cast<int>(rng() % 64);
+        std::vector<Eigen::Vector3d> p(n), v(n);
+        std::vector<double> yaw(n), s(n), f(n);
+        std::vector<unsigned char> ok(n);
+        for (int j = 0; j < n; ++j) {
+          p[j] = Eigen::Vector3d(ux(rng), uy(rng), uz(rng));
+          v[j] = Eigen::Vector3d(uv(rng), uv(rng), 0.3 * uv(rng));
+          yaw[j] = uyaw(rng);
+        }
+        // WHEN the prediction's kernel computes the chunk
+        detail::gridFactors(config, table, g, p.data(), v.data(), yaw.data(), n, s.data(),
+                            f.data(), ok.data());
+        // THEN every sample equals sampleFactors() (the online path) bit for bit
+        for (int j = 0; j < n; ++j) {
+          const auto one = sampleFactors(config, p[j], v[j], yaw[j], forest.grid);
+          ASSERT_EQ(ok[j] != 0, one.has_value()) << "level " << static_cast<int>(level);
+          if (!one) continue;
+          partial += one->spheres_outside_field > 0 ? 1 : 0;
+          ASSERT_EQ(s[j], one->safety);
+          ASSERT_EQ(f[j], one->visibility) << "level " << static_cast<int>(level) << " j " << j;
+        }
+      }
+      EXPECT_GT(partial, 50);
     }
   }
 }

@@ -147,6 +147,13 @@ TrustConfig loadTrustConfig(ConfigReader& reader) {
     r.read("dead_band", &c.dead_band, 0.0, 1.0);
     r.finish();
   }
+  {
+    ConfigReader r = reader.child("prediction");
+    std::string mode = "fast";
+    r.readChoice("mode", &mode, {"fast", "exact"});
+    c.prediction = mode == "exact" ? PredictionMode::kExact : PredictionMode::kFast;
+    r.finish();
+  }
   reader.finish();
   validateTrustConfig(c);  // cross-field checks (ω_S + ω_F = 1)
   return c;

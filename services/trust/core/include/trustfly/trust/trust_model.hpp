@@ -39,6 +39,18 @@ enum class ApproachMode {
   kLiteral,       // the paper literally: v_d squared, so receding lowers S as much as approach.
 };
 
+// How the planner's forward prediction (predictAverageTrust / predictTrustSegment on an
+// EsdfView) evaluates the visibility spheres. The online filter (sampleFactors, the trust
+// service and mission::TrustEstimator) is always exact.
+enum class PredictionMode {
+  kExact,  // the model's own arithmetic: bit-identical to sampleFactors() sample by sample.
+  // AVX-512F CPUs only (elsewhere = kExact): trilinear sphere reads in float, 16 samples per
+  // vector, and polynomial sin/cos/exp (double). Same equations; the measured error of the
+  // predicted average trust is bounded in tests/unit/trust (test_trust_fast_prediction.cpp).
+  // Deterministic: same inputs give the same bits; chained tree segments equal whole paths.
+  kFast,
+};
+
 // Every parameter of the model. Defaults = the paper's Table 2 and sec. 6.1 values, and the
 // SPEC 3.4 resolutions. YAML keys (under `trust:`) are given beside each field.
 struct TrustConfig {
@@ -79,6 +91,9 @@ struct TrustConfig {
   double rate_decrease = 0.42;       // α_h^-         human.rate_decrease        [0, 1]
   // |Δ*P| <= dead_band counts as Δ*P = 0 in eq. (7) (α* = 0, T unchanged). 0 = literal.
   double dead_band = 1e-3;  // δ             human.dead_band            [0, 1]
+
+  // --- Forward prediction (planner only) -------------------------------------------------
+  PredictionMode prediction = PredictionMode::kFast;  // prediction.mode: "fast" | "exact"
 };
 
 // Reads a `trust:` section (the reader is positioned *at* that section; nested sections
@@ -202,6 +217,10 @@ std::optional<SampleFactors> sampleFactors(const TrustConfig& config,
 // to the filter but still count T at their instant. Samples must be Δt apart (not checked).
 // n <= 0 returns start.trust. `end_state` (optional) receives the state after the last sample.
 // No allocation, no throw. Cost: n (1 + N) field queries.
+// config.prediction: kExact gives bit for bit the S, F of sampleFactors() (the online filter);
+// kFast (the default) on an EsdfView with AVX-512F uses the fast kernel (see PredictionMode):
+// the same samples are taken, |ΔS| <= 1e-14, |ΔF| <= 1e-6, |Δ average trust| <= 2e-7 (measured
+// 1e-16, 2e-7, 3e-8; tests/unit/trust/test_trust_fast_prediction.cpp). Other fields: exact.
 double predictAverageTrust(const TrustConfig& config, const TrustState& start,
                            const Eigen::Vector3d* positions_W, const Eigen::Vector3d* velocities_W,
                            const double* yaws_rad, int n, const DistanceField& field,
@@ -215,7 +234,8 @@ double predictAverageTrust(const TrustConfig& config, const TrustState& start, c
 // prediction, so every node holds the prediction of its whole root-to-node path. The sum is
 // continued in sample order, hence for a path made of segments s_1..s_m
 //   chained.trust_sum / chained.samples == predictAverageTrust(concatenated samples)
-// bit for bit, and chained.end equals the whole-path end state (tested).
+// bit for bit, and chained.end equals the whole-path end state (tested), in both prediction
+// modes (every sample's factors depend on that sample only).
 struct TrustPrediction {
   double trust_sum = 0.0;  // Σ_j T(t_j) over all samples from the start state
   int samples = 0;         // their number

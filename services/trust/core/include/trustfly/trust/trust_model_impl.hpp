@@ -8,8 +8,9 @@
 // same order, so its S and F are bit-identical to the generic path; what it saves is the
 // bookkeeping around the reads (sphere table and grid geometry once per prediction, the z cell
 // shared by the vehicle and its spheres, the domain test on the end spheres only) and, in
-// grid_kernel.cpp, it evaluates the spheres 8 (AVX-512) or 4 (AVX2) at a time. The filter update
-// is inline.
+// grid_kernel.cpp, it evaluates the spheres 8 (AVX-512) or 4 (AVX2) at a time (the prediction:
+// 8 samples per vector at AVX-512). PredictionMode::kFast (fast_kernel.cpp) is the planner's
+// bounded approximation of the same. The filter update is inline.
 #pragma once
 
 #include <algorithm>
@@ -334,7 +335,10 @@ TRUSTFLY_TRUST_INLINE double safety(const TrustConfig& config, double clearance_
   }
   // eq. (10) with Δd floored at ε, then eq. (12): S = exp(-γ_s v_d^2 / (2 Δd)).
   const double delta_d = std::max(clearance_m, config.safety_min_distance_m);
-  return std::exp(-config.safety_gamma_s2pm * v_d * v_d / (2.0 * delta_d));
+  const double exponent = -config.safety_gamma_s2pm * v_d * v_d / (2.0 * delta_d);
+  // exp(±0) is exactly 1 (IEEE 754, libm): skipping the call when not approaching (v_d = 0,
+  // about half the samples) changes no bit.
+  return exponent == 0.0 ? 1.0 : std::exp(exponent);
 }
 
 // S and F of one sample; false = no sample (outside the field, non-finite input).
@@ -499,6 +503,14 @@ void gridFactors(const TrustConfig& config, const SphereTable& table, const Grid
                  const Eigen::Vector3d* positions_W, const Eigen::Vector3d* velocities_W,
                  const double* yaws_rad, int n, double* safety, double* visibility,
                  unsigned char* ok);
+
+// The same for PredictionMode::kFast (fast_kernel.cpp): float sphere reads, polynomial
+// sin/cos/exp, 16 samples per vector. false (nothing written) where the CPU has no AVX-512F or
+// the grid needs 64-bit indices; gridFactors() then runs the exact kernel.
+bool fastGridFactors(const TrustConfig& config, const SphereTable& table, const GridGeometry& g,
+                     const Eigen::Vector3d* positions_W, const Eigen::Vector3d* velocities_W,
+                     const double* yaws_rad, int n, double* safety, double* visibility,
+                     unsigned char* ok);
 
 // Grid form of runSamples(): factors a chunk at a time (gridFactors), then the filter.
 inline void runSamples(const TrustConfig& config, const SphereTable& table, TrustState* state,
