@@ -307,6 +307,22 @@ void OperatorNode::handleState(const trustfly_msgs::msg::VehicleState& msg, bool
     return;
   }
   if (last_sequence_ && state.sequence <= *last_sequence_) {
+    if (last_cycle_input_ && last_cycle_input_->sequence_number() == state.sequence &&
+        msg == last_cycle_state_msg_) {
+      // The cycle tick last acted on, again and unchanged (a restarted sim resending its
+      // uncommitted tick, docs/loop.md "Restarts in lockstep"): the pilot must not see it twice
+      // (its inputs, noise and reaction time would run one cycle ahead). OperatorInput(n) is
+      // re-sent as it was, for a planner that may be waiting for it.
+      const bool ok = writer_->write(*last_cycle_input_);
+      std::lock_guard<std::mutex> c(counters_mutex_);
+      if (counters_.states_repeated++ < 5) {
+        std::fprintf(stderr, "trustfly-operator: VehicleState(%llu) repeated (a restarted sim): "
+                             "OperatorInput re-published, the pilot unchanged\n",
+                     static_cast<unsigned long long>(state.sequence));
+      }
+      ++(ok ? counters_.republished : counters_.publish_failures);
+      return;
+    }
     std::lock_guard<std::mutex> c(counters_mutex_);
     ++counters_.states_stale;
     return;
@@ -334,7 +350,9 @@ void OperatorNode::handleState(const trustfly_msgs::msg::VehicleState& msg, bool
   }
   last_cycle_ = state.sequence;
   if (act) {
+    last_cycle_input_.reset();
     cycle(state);
+    if (last_cycle_input_) last_cycle_state_msg_ = msg;
   }
 }
 
@@ -352,7 +370,8 @@ void OperatorNode::cycle(const VehicleStateSample& state) {
       obs.velocity_W = state.velocity_W;
       obs.yaw_rad = state.yaw_rad;
       const StickCommand stick = pilot_->update(state.time_s, obs);
-      publish(state, stick, pilot_->inputCount(), InputSource::kSynthetic, false);
+      last_cycle_input_ =
+          publish(state, stick, pilot_->inputCount(), InputSource::kSynthetic, false);
       if (trace_ != nullptr) {
         std::fprintf(trace_, "%.3f,%llu,%.6f,%.6f,%.6f,%llu,%.6f,%s\n", state.time_s,
                      static_cast<unsigned long long>(state.sequence), stick.forward_mps,
@@ -366,14 +385,16 @@ void OperatorNode::cycle(const VehicleStateSample& state) {
     }
     case PilotKind::kKeyboard: {
       std::lock_guard<std::mutex> k(key_mutex_);
-      publish(state, teleop_.command(), key_counter_.count(), InputSource::kKeyboard, false);
+      last_cycle_input_ =
+          publish(state, teleop_.command(), key_counter_.count(), InputSource::kKeyboard, false);
       break;
     }
     case PilotKind::kRos2: {
       const double now_s = wallNow_s();
       const StickCommand command = cmd_vel_.command(now_s);
       const bool silent = cmd_vel_.channel().isSilent(now_s);
-      publish(state, command, cmd_vel_.channel().inputCount(), InputSource::kRos2CmdVel, silent);
+      last_cycle_input_ = publish(state, command, cmd_vel_.channel().inputCount(),
+                                  InputSource::kRos2CmdVel, silent);
       updateTwistCounters();
       break;
     }
@@ -389,8 +410,10 @@ void OperatorNode::updateTwistCounters() {
   counters_.silence_timeouts = ch.timeoutCount();
 }
 
-void OperatorNode::publish(const VehicleStateSample& state, const StickCommand& command,
-                           std::uint64_t input_count, InputSource source, bool stick_centred) {
+trustfly_msgs::msg::OperatorInput OperatorNode::publish(const VehicleStateSample& state,
+                                                       const StickCommand& command,
+                                                       std::uint64_t input_count,
+                                                       InputSource source, bool stick_centred) {
   trustfly_msgs::msg::OperatorInput msg;
   msg.stamp(dds::timeToMsg(state.time_s));
   msg.sequence_number(state.sequence);
@@ -411,6 +434,7 @@ void OperatorNode::publish(const VehicleStateSample& state, const StickCommand& 
     ++counters_.publish_failures;
   }
   counters_.inputs = input_count;
+  return msg;
 }
 
 void OperatorNode::onKey(Key key) {
@@ -455,7 +479,8 @@ std::string OperatorNode::summary() const {
     s << ':' << options_.synthetic_pilot;
   }
   s << " states=" << c.states << " malformed=" << c.states_malformed
-    << " stale=" << c.states_stale << " cycles=" << c.cycles << " published=" << c.published
+    << " stale=" << c.states_stale << " repeated=" << c.states_repeated
+    << " republished=" << c.republished << " cycles=" << c.cycles << " published=" << c.published
     << " publish_failures=" << c.publish_failures << " backlog_skipped=" << c.backlog_skipped
     << " missed_ticks=" << c.missed_ticks << " wait_timeouts=" << c.wait_timeouts
     << " queue_overflow=" << c.queue_overflow << " inputs=" << c.inputs;

@@ -8,6 +8,8 @@
 //   ros2:      /cmd_vel (geometry_msgs/Twist) through CmdVelInput; silence judged on wall time.
 // DDS callbacks only push into the node's queue; the work runs on the node's own thread.
 // Malformed or non-finite inputs are dropped and counted, never propagated.
+// Restarts (docs/loop.md "Restarts in lockstep"): the VehicleState of the cycle tick last acted
+// on, arriving again unchanged, is not shown to the pilot twice; OperatorInput(n) is re-sent.
 #pragma once
 
 #include "trustfly/dds/endpoint.hpp"
@@ -49,6 +51,8 @@ struct OperatorCounters {
   std::uint64_t states{0};           // VehicleState samples handed to the node thread
   std::uint64_t states_malformed{0};  // non-finite / non-unit quaternion: dropped
   std::uint64_t states_stale{0};     // sequence not after the last one processed: dropped
+  std::uint64_t states_repeated{0};  // the last cycle tick again, unchanged (restarted sim)
+  std::uint64_t republished{0};      // OperatorInput(n) re-sent for such a repeat
   std::uint64_t backlog_skipped{0};  // realtime: older cycle ticks superseded by a newer one
   std::uint64_t missed_ticks{0};     // cycle ticks whose VehicleState never arrived (gaps)
   std::uint64_t wait_timeouts{0};    // lockstep: VehicleState(n) later than lockstep_wait_s
@@ -110,8 +114,10 @@ class OperatorNode {
   void handleState(const trustfly_msgs::msg::VehicleState& msg, bool act);
   void updateTwistCounters();
   void cycle(const VehicleStateSample& state);
-  void publish(const VehicleStateSample& state, const StickCommand& command,
-               std::uint64_t input_count, InputSource source, bool stick_centred);
+  // Writes OperatorInput(state.sequence) and returns it.
+  trustfly_msgs::msg::OperatorInput publish(const VehicleStateSample& state,
+                                            const StickCommand& command, std::uint64_t input_count,
+                                            InputSource source, bool stick_centred);
   double wallNow_s() const;
 
   OperatorNodeOptions options_;
@@ -124,6 +130,10 @@ class OperatorNode {
   CmdVelInput cmd_vel_;
   std::optional<std::uint64_t> last_sequence_;
   std::optional<std::uint64_t> last_cycle_;
+  // The last cycle tick acted on: its state and the OperatorInput published for it (re-sent when
+  // that state arrives again from a restarted sim).
+  trustfly_msgs::msg::VehicleState last_cycle_state_msg_;
+  std::optional<trustfly_msgs::msg::OperatorInput> last_cycle_input_;
   std::FILE* trace_{nullptr};
   std::atomic<std::uint64_t> world_samples_used_{0};
   std::chrono::steady_clock::time_point t0_;

@@ -127,9 +127,30 @@ void PerceptionNode::processCloud(const CloudMsg& cloud) {
     reject(num_points > kCloudCapacity ? &counters_.clouds_oversize : &counters_.clouds_bad_stamp,
            invalid, sequence);
   } else if (have_sequence_ && sequence <= last_cloud_sequence_) {
-    reject(&counters_.clouds_out_of_sequence,
-           "sequence not after the last integrated " + std::to_string(last_cloud_sequence_),
-           sequence);
+    if (isRepeatOfLast(cloud)) {
+      // The last integrated cloud again (a restarted sim resending the tick it had not
+      // committed, docs/loop.md "Restarts in lockstep"): integrating it twice would count its
+      // hits twice in the log-odds. The map is still the one after that cloud, so its ESDF is
+      // LocalEsdf(n) again, bit for bit: re-publish it and leave the map alone.
+      if (++counters_.clouds_repeated <= kMaxRejectLogs) {
+        std::fprintf(stderr,
+                     "trustfly-perception: cloud %llu repeated (a restarted sim): its ESDF "
+                     "re-published, the map unchanged\n",
+                     static_cast<unsigned long long>(sequence));
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      if (publishEsdf(cloud, dds::timeFromMsg(cloud.stamp()), false)) {
+        ++counters_.esdf_republished;
+      }
+      const double ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+              .count();
+      counters_.update_ms_max = std::max(counters_.update_ms_max, ms);
+    } else {
+      reject(&counters_.clouds_out_of_sequence,
+             "sequence not after the last integrated " + std::to_string(last_cloud_sequence_),
+             sequence);
+    }
   } else {
     const auto t0 = std::chrono::steady_clock::now();
     const double stamp_s = dds::timeFromMsg(cloud.stamp());
@@ -143,44 +164,12 @@ void PerceptionNode::processCloud(const CloudMsg& cloud) {
     } else {
       have_sequence_ = true;
       last_cloud_sequence_ = sequence;
+      last_cloud_stamp_ = cloud.stamp();
+      last_sensor_position_ = cloud.sensor_position_m();
+      last_point_count_ = cloud.point_count();
       const bool slice_due = displayDue(have_slice_display_, last_slice_display_s_, stamp_s,
                                         options_.esdf_slice_period_s);
-      bool slice_ready = false;
-      LocalEsdf* sample = esdf_writer_.loan();
-      if (sample == nullptr) {
-        ++counters_.esdf_loan_failures;
-      } else if (!stage_.computeEsdf(stamp_s, sequence, sample->distance_m().data(),
-                                     kEsdfCapacity, &meta_)) {
-        esdf_writer_.discard(sample);
-        ++counters_.esdf_failures;
-      } else {
-        const std::size_t used = static_cast<std::size_t>(meta_.size.prod());
-        // Loaned memory is not zeroed: the unused tail of a smaller window is cleared.
-        std::fill(sample->distance_m().begin() + static_cast<std::ptrdiff_t>(used),
-                  sample->distance_m().end(), 0.0f);
-        sample->origin_x_m(meta_.origin_W.x());
-        sample->origin_y_m(meta_.origin_W.y());
-        sample->origin_z_m(meta_.origin_W.z());
-        sample->resolution_m(meta_.resolution_m);
-        sample->stamp(cloud.stamp());
-        sample->sequence_number(sequence);
-        sample->size_x(static_cast<std::uint32_t>(meta_.size.x()));
-        sample->size_y(static_cast<std::uint32_t>(meta_.size.y()));
-        sample->size_z(static_cast<std::uint32_t>(meta_.size.z()));
-        sample->flags(meta_.unknown_as_occupied ? LocalEsdfConstants::FLAG_UNKNOWN_AS_OCCUPIED
-                                                : 0u);
-        if (slice_due) {
-          // The sample is the writer's again after publish(): copy the slice out first.
-          fillEsdfSlice(*sample, sensor_W.z());
-          slice_ready = true;
-        }
-        if (esdf_writer_.publish(sample)) {
-          ++counters_.esdf_published;
-          counters_.last_sequence = sequence;
-        } else {
-          ++counters_.esdf_failures;
-        }
-      }
+      const bool slice_ready = publishEsdf(cloud, stamp_s, slice_due) && slice_due;
       const double ms =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
               .count();
@@ -215,6 +204,56 @@ void PerceptionNode::processCloud(const CloudMsg& cloud) {
   std::lock_guard<std::mutex> lock(mutex_);
   counters_snapshot_ = counters_;
   mapper_stats_snapshot_ = stage_.mapper().stats();
+}
+
+bool PerceptionNode::isRepeatOfLast(const CloudMsg& cloud) const {
+  // The same tick, stamp, sensor position and size as the last integrated cloud: the same
+  // capture (the simulator is deterministic, and its checkpoint replays it bit for bit).
+  return have_sequence_ && cloud.sequence_number() == last_cloud_sequence_ &&
+         cloud.stamp().sec() == last_cloud_stamp_.sec() &&
+         cloud.stamp().nanosec() == last_cloud_stamp_.nanosec() &&
+         cloud.sensor_position_m() == last_sensor_position_ &&
+         cloud.point_count() == last_point_count_;
+}
+
+bool PerceptionNode::publishEsdf(const CloudMsg& cloud, double stamp_s, bool fill_slice) {
+  const std::uint64_t sequence = cloud.sequence_number();
+  LocalEsdf* sample = esdf_writer_.loan();
+  if (sample == nullptr) {
+    ++counters_.esdf_loan_failures;
+    return false;
+  }
+  if (!stage_.computeEsdf(stamp_s, sequence, sample->distance_m().data(), kEsdfCapacity,
+                          &meta_)) {
+    esdf_writer_.discard(sample);
+    ++counters_.esdf_failures;
+    return false;
+  }
+  const std::size_t used = static_cast<std::size_t>(meta_.size.prod());
+  // Loaned memory is not zeroed: the unused tail of a smaller window is cleared.
+  std::fill(sample->distance_m().begin() + static_cast<std::ptrdiff_t>(used),
+            sample->distance_m().end(), 0.0f);
+  sample->origin_x_m(meta_.origin_W.x());
+  sample->origin_y_m(meta_.origin_W.y());
+  sample->origin_z_m(meta_.origin_W.z());
+  sample->resolution_m(meta_.resolution_m);
+  sample->stamp(cloud.stamp());
+  sample->sequence_number(sequence);
+  sample->size_x(static_cast<std::uint32_t>(meta_.size.x()));
+  sample->size_y(static_cast<std::uint32_t>(meta_.size.y()));
+  sample->size_z(static_cast<std::uint32_t>(meta_.size.z()));
+  sample->flags(meta_.unknown_as_occupied ? LocalEsdfConstants::FLAG_UNKNOWN_AS_OCCUPIED : 0u);
+  if (fill_slice) {
+    // The sample is the writer's again after publish(): copy the slice out first.
+    fillEsdfSlice(*sample, cloud.sensor_position_m()[2]);
+  }
+  if (!esdf_writer_.publish(sample)) {
+    ++counters_.esdf_failures;
+    return false;
+  }
+  ++counters_.esdf_published;
+  counters_.last_sequence = sequence;
+  return true;
 }
 
 void PerceptionNode::publishOccupancy(const CloudMsg& cloud) {
@@ -307,7 +346,8 @@ std::string PerceptionNode::summary() const {
       "out_of_sequence=%llu rejected_by_mapper=%llu (malformed=%llu oversize=%llu "
       "out_of_order=%llu) points_non_finite_skipped=%llu esdf_published=%llu "
       "last_sequence=%llu esdf_loan_failures=%llu esdf_failures=%llu occupancy_published=%llu "
-      "update_ms_mean=%.2f update_ms_max=%.2f cloud_published=%llu esdf_slice_published=%llu",
+      "update_ms_mean=%.2f update_ms_max=%.2f cloud_published=%llu esdf_slice_published=%llu "
+      "clouds_repeated=%llu esdf_republished=%llu",
       static_cast<unsigned long long>(c.clouds_received),
       static_cast<unsigned long long>(integrated),
       static_cast<unsigned long long>(c.clouds_oversize),
@@ -325,7 +365,9 @@ std::string PerceptionNode::summary() const {
       static_cast<unsigned long long>(c.occupancy_published),
       integrated > 0 ? c.update_ms_sum / static_cast<double>(integrated) : 0.0, c.update_ms_max,
       static_cast<unsigned long long>(c.cloud_published),
-      static_cast<unsigned long long>(c.esdf_slice_published));
+      static_cast<unsigned long long>(c.esdf_slice_published),
+      static_cast<unsigned long long>(c.clouds_repeated),
+      static_cast<unsigned long long>(c.esdf_republished));
   return line;
 }
 

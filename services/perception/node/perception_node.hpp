@@ -12,12 +12,16 @@
 // Threading: the DDS listener only counts arrivals (Reader in loaned mode); the work runs on the
 // node's own thread, which takes the loaned clouds and processes them in arrival order.
 // Hot path: never throws; malformed, out-of-order and duplicate clouds are dropped and counted.
+// Restarts (docs/loop.md "Restarts in lockstep"): the last integrated cloud arriving again (same
+// sequence, stamp, sensor position and size) is not integrated a second time; its LocalEsdf is
+// re-published from the unchanged map, so a consumer waiting for LocalEsdf(n) gets it again.
 #pragma once
 
 #include "trustfly/dds/endpoint.hpp"
 #include "trustfly/mission/stages.hpp"
 #include "trustfly/perception/perception_config.hpp"
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -43,6 +47,8 @@ struct PerceptionNodeCounters {
   std::uint64_t clouds_oversize{0};        // point_count > PointCloud CAPACITY (never read)
   std::uint64_t clouds_bad_stamp{0};       // nanosec >= 1e9
   std::uint64_t clouds_out_of_sequence{0}; // sequence_number <= the last one integrated
+  std::uint64_t clouds_repeated{0};        // the last integrated cloud again (restarted sim)
+  std::uint64_t esdf_republished{0};       // LocalEsdf(n) published again for such a repeat
   std::uint64_t clouds_rejected_by_mapper{0};  // integrate() false: see MapperStats for why
   std::uint64_t esdf_published{0};
   std::uint64_t esdf_loan_failures{0};     // writer pool exhausted: ESDF of that cloud skipped
@@ -82,6 +88,13 @@ class PerceptionNode {
   using CloudMsg = trustfly_msgs::msg::PointCloud;
   void loop();
   void processCloud(const CloudMsg& cloud);
+  // True when `cloud` is the last integrated one again: same sequence, stamp, sensor position
+  // and point count (a restarted sim resending its uncommitted tick, docs/loop.md).
+  bool isRepeatOfLast(const CloudMsg& cloud) const;
+  // Computes the ESDF of the current map into a loaned LocalEsdf (sequence and stamp of
+  // `cloud`) and publishes it; with fill_slice also copies the display slice out. False (counted)
+  // when the loan, the ESDF or the write failed.
+  bool publishEsdf(const CloudMsg& cloud, double stamp_s, bool fill_slice);
   void publishOccupancy(const CloudMsg& cloud);
   // Copies the cloud's finite points into cloud_msg_ (inside the loan window).
   void fillCloud(const CloudMsg& cloud);
@@ -102,6 +115,9 @@ class PerceptionNode {
   sensor_msgs::msg::PointCloud2 occupancy_msg_;
   bool have_sequence_{false};
   std::uint64_t last_cloud_sequence_{0};
+  builtin_interfaces::msg::Time last_cloud_stamp_;  // of the last integrated cloud
+  std::array<double, 3> last_sensor_position_{};
+  std::uint32_t last_point_count_{0};
   bool have_display_{false};
   double last_display_s_{0.0};
   sensor_msgs::msg::PointCloud2 cloud_msg_;

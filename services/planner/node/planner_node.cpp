@@ -16,6 +16,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr double kWaitSliceS = 0.05;  // lockstep waits wake up this often to honour stop()
 constexpr std::size_t kKeyedCapacity = 64;  // OperatorInput / TrustState samples kept by sequence
+constexpr std::uint64_t kMaxRepeatLogs = 5;  // then repeats are only counted
 
 template <typename Map>
 void keepBounded(Map* map) {
@@ -201,8 +202,10 @@ std::string PlannerNode::summary() const {
     << " operator_rejected=" << c.operator_rejected << " operator_missing=" << c.operator_missing
     << " trust_malformed=" << c.trust_malformed << " trust_missing=" << c.trust_missing
     << " esdf_malformed=" << c.esdf_malformed << " esdf_missing=" << c.esdf_missing
-    << " esdf_dropped=" << c.esdf_dropped << " esdf_overwritten=" << c.esdf_overwritten
-    << " wait_timeouts=" << c.wait_timeouts
+    << " esdf_dropped=" << c.esdf_dropped << " esdf_reused=" << c.esdf_reused
+    << " esdf_overwritten=" << c.esdf_overwritten
+    << " wait_timeouts=" << c.wait_timeouts << " state_stale=" << c.state_stale
+    << " repeated_states=" << c.states_repeated << " republished=" << c.republished
     << " publish_failures=" << c.publish_failures;
   return s.str();
 }
@@ -236,8 +239,42 @@ void PlannerNode::run() {
       ++counters_.state_malformed;
       continue;
     }
+    if (last_status_ && state.sequence <= last_status_->planned_from_sequence()) {
+      if (state.sequence == last_status_->planned_from_sequence() && msg == last_state_msg_) {
+        republishLast();
+        continue;
+      }
+      if (options_.lockstep) {
+        // An older tick than the one planned last: its cycle is over (lockstep plans every
+        // tick once, in order); planning it again would wait for inputs nobody re-sends.
+        std::lock_guard<std::mutex> c(counters_mutex_);
+        ++counters_.state_stale;
+        continue;
+      }
+    }
+    current_state_msg_ = msg;
     cycle(state);
   }
+}
+
+void PlannerNode::republishLast() {
+  // The cycle tick planned last, again and unchanged: a restarted sim resending the tick it had
+  // not committed (docs/loop.md "Restarts in lockstep"). Planning it a second time would advance
+  // the stage (current plan, warm start, trust prediction) past the uninterrupted flight; the
+  // sim needs exactly what it got before, so Trajectory(n) and PlannerStatus(n) are re-sent.
+  if (repeat_logs_++ < kMaxRepeatLogs) {
+    std::fprintf(stderr, "trustfly-planner: VehicleState(%llu) repeated (a restarted sim): "
+                         "%sPlannerStatus re-published\n",
+                 static_cast<unsigned long long>(last_status_->planned_from_sequence()),
+                 last_trajectory_ ? "Trajectory and " : "");
+  }
+  bool ok = true;
+  if (last_trajectory_) ok = trajectory_writer_->write(*last_trajectory_) && ok;
+  ok = status_writer_->write(*last_status_) && ok;
+  std::lock_guard<std::mutex> c(counters_mutex_);
+  ++counters_.states_repeated;
+  ++counters_.republished;
+  counters_.publish_failures += ok ? 0 : 1;
 }
 
 template <typename Map>
@@ -448,10 +485,23 @@ void PlannerNode::planAndPublish(const VehicleStateSample& state, const CommandU
       }
       planWith(state, command, trust, &m);
       planned = true;
+      // Kept (copied after publishing, so off the latency path) for a cycle whose state
+      // arrives before the next window: the stage then judges its age by stamps
+      // (max_esdf_age_s) instead of refusing for want of a sample.
+      if (!held_esdf_) held_esdf_ = std::make_unique<LocalEsdfMsg>();
+      *held_esdf_ = m;
     });
     esdf_overwritten_.fetch_add(overwritten);
     std::lock_guard<std::mutex> c(counters_mutex_);
     counters_.esdf_dropped += older;
+  }
+  if (!planned && !options_.lockstep && held_esdf_) {
+    {
+      std::lock_guard<std::mutex> c(counters_mutex_);
+      ++counters_.esdf_reused;
+    }
+    planWith(state, command, trust, held_esdf_.get());
+    planned = true;
   }
   if (!planned) {
     {
@@ -486,8 +536,9 @@ void PlannerNode::publish(const VehicleStateSample& state, const CommandUsed& co
                           const mission::TrustSnapshot& trust, const mission::CycleOutput& out) {
   const std::uint64_t n = state.sequence;
   bool write_ok = true;
+  last_trajectory_.reset();
   if (out.has_trajectory) {
-    trustfly_msgs::msg::Trajectory traj;
+    trustfly_msgs::msg::Trajectory& traj = last_trajectory_.emplace();
     dds::toMsg(out.trajectory, trajectoryKind(out.result), cycle_index_, n, state.time_s, &traj);
     write_ok = trajectory_writer_->write(traj) && write_ok;
   }
@@ -516,6 +567,8 @@ void PlannerNode::publish(const VehicleStateSample& state, const CommandUsed& co
   m.command_vertical_velocity_mps(command.command.vertical_velocity_mps);
   m.input_count(command.input_count);
   write_ok = status_writer_->write(m) && write_ok;
+  last_status_ = m;  // what a repeat of tick n gets again (republishLast)
+  last_state_msg_ = current_state_msg_;
   {
     std::lock_guard<std::mutex> c(counters_mutex_);
     ++counters_.cycles;

@@ -5,6 +5,9 @@
 // displays /trustfly/planned_path and /trustfly/candidate_paths.
 // DDS callbacks only hand data over; every cycle runs on the node's own thread, in the order and
 // on the values of the batch loop (services/mission/core/src/mission.cpp).
+// Restarts (docs/loop.md "Restarts in lockstep"): the VehicleState of the tick planned last,
+// arriving again unchanged, is not planned twice; that cycle's Trajectory and PlannerStatus are
+// re-sent as they were. In lockstep an older cycle state is dropped (state_stale).
 #pragma once
 
 #include "trustfly/dds/endpoint.hpp"
@@ -19,6 +22,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -49,9 +53,13 @@ struct PlannerNodeCounters {
   std::uint64_t esdf_malformed{0};        // LocalEsdf with bad dimensions, origin, resolution
   std::uint64_t esdf_missing{0};          // cycles planned without an ESDF sample
   std::uint64_t esdf_dropped{0};          // older or out-of-order samples taken and not used
+  std::uint64_t esdf_reused{0};           // realtime: no new window yet, the last one planned with
   std::uint64_t esdf_overwritten{0};      // loaned samples the writer recycled (data sharing)
   std::uint64_t wait_timeouts{0};         // lockstep waits that hit wait_timeout_s
   std::uint64_t publish_failures{0};      // DataWriter::write returned false
+  std::uint64_t state_stale{0};           // lockstep: a cycle state older than the last planned
+  std::uint64_t states_repeated{0};       // the last planned tick again, unchanged (restarted sim)
+  std::uint64_t republished{0};           // its Trajectory + PlannerStatus re-sent
 };
 
 class PlannerNode {
@@ -99,6 +107,8 @@ class PlannerNode {
   void publish(const VehicleStateSample& state, const CommandUsed& command,
                const mission::TrustSnapshot& trust, const mission::CycleOutput& out);
   void publishPath(const Trajectory& trajectory, double stamp_s);
+  // Re-sends the last cycle's Trajectory (if it had one) and PlannerStatus.
+  void republishLast();
   void publishCandidates(double stamp_s);
 
   mission::MissionConfigs configs_;
@@ -115,7 +125,8 @@ class PlannerNode {
   std::unique_ptr<dds::Reader<trustfly_msgs::msg::OperatorInputPubSubType>> operator_reader_;
   std::unique_ptr<dds::Reader<trustfly_msgs::msg::TrustStatePubSubType>> trust_reader_;
   std::unique_ptr<dds::Reader<trustfly_msgs::msg::LocalEsdfPubSubType>> esdf_reader_;
-  // Lockstep: a LocalEsdf of a later tick taken while waiting for tick n (cycle thread only).
+  // Lockstep: a LocalEsdf of a later tick taken while waiting for tick n. Realtime: a copy of the
+  // last window planned with (esdf_reused). Cycle thread only.
   std::unique_ptr<LocalEsdfMsg> held_esdf_;
 
   // Handed over by the DDS callbacks (guarded by mutex_).
@@ -130,6 +141,12 @@ class PlannerNode {
   mission::TrustSnapshot last_trust_;
   std::atomic<std::uint64_t> esdf_overwritten_{0};  // realtime path (lockstep: the Reader counts)
   std::uint64_t cycle_index_{0};
+  // The last cycle published: its state, Trajectory (none when it had no plan) and status.
+  VehicleStateMsg current_state_msg_;  // of the cycle running
+  VehicleStateMsg last_state_msg_;
+  std::optional<trustfly_msgs::msg::Trajectory> last_trajectory_;
+  std::optional<trustfly_msgs::msg::PlannerStatus> last_status_;
+  std::uint64_t repeat_logs_{0};
   mutable std::mutex counters_mutex_;
   PlannerNodeCounters counters_;
 

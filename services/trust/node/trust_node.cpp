@@ -98,7 +98,8 @@ std::string TrustNode::summary() const {
     << " malformed_esdf=" << c.esdf_malformed << " in_place_esdf=" << c.esdf_in_place
     << " late_esdf=" << c.esdf_late
     << " esdf_timeouts=" << c.esdf_wait_timeouts << " stale_esdf=" << c.esdf_stale
-    << " no_esdf=" << c.esdf_missing << " publish_failures=" << c.publish_failures;
+    << " no_esdf=" << c.esdf_missing << " repeated_states=" << c.states_repeated
+    << " republished=" << c.samples_republished << " publish_failures=" << c.publish_failures;
   return s.str();
 }
 
@@ -158,11 +159,27 @@ void TrustNode::handleState(const VehicleStateMsg& msg) {
     return;
   }
   if (have_processed_ && state.sequence <= last_sequence_) {
-    counters_.states_out_of_order.fetch_add(1);  // a repeated or older tick: already sampled
+    if (have_published_ && msg == last_state_msg_) {
+      // The tick just sampled, again (a restarted sim resending its uncommitted tick,
+      // docs/loop.md "Restarts in lockstep"): sampling twice would feed the filter twice.
+      // TrustState(n) is re-sent as it was, for a planner that may be waiting for it.
+      if (counters_.states_repeated.fetch_add(1) < kLoggedPerKind) {
+        std::fprintf(stderr, "trustfly-trust: VehicleState(%llu) repeated (a restarted sim): "
+                             "TrustState re-published, the filter unchanged\n",
+                     static_cast<unsigned long long>(state.sequence));
+      }
+      const bool ok = trust_state_writer_->write(trust_msg_);
+      counters_.samples_republished.fetch_add(1);
+      if (!ok) counters_.publish_failures.fetch_add(1);
+      return;
+    }
+    counters_.states_out_of_order.fetch_add(1);  // an older tick: already sampled
     return;
   }
   have_processed_ = true;
   last_sequence_ = state.sequence;
+  last_state_msg_ = msg;
+  have_published_ = false;
   if (config_.lockstep) {
     sampleLockstep(state);
   } else {
@@ -316,6 +333,7 @@ void TrustNode::sampleAndPublish(const VehicleStateSample& state, const Distance
       s.visibility_since_update.begin(),
       s.visibility_since_update.begin() + static_cast<std::ptrdiff_t>(count));
   bool ok = trust_state_writer_->write(m);
+  have_published_ = true;  // trust_msg_ is TrustState(last_sequence_) now
   std_msgs::msg::Float64 trust;
   trust.data(s.trust);
   ok = trust_writer_->write(trust) && ok;

@@ -10,6 +10,8 @@
 //             preallocated buffer, because it may serve several later ticks after its loan ended.
 // DDS callbacks only queue cycle-tick states; validation and all the work run on the node's
 // thread. Malformed inputs are dropped and counted, never propagated.
+// Restarts (docs/loop.md "Restarts in lockstep"): the VehicleState of the tick last sampled,
+// arriving again unchanged, is not sampled twice; TrustState(n) is re-published as it was.
 #pragma once
 
 #include "trustfly/common/esdf_view.hpp"
@@ -46,6 +48,8 @@ struct TrustNodeCounters {
   std::atomic<std::uint64_t> states_dropped_queue{0};  // oldest queued state dropped: queue full
   std::atomic<std::uint64_t> states_malformed{0};  // non-finite / non-unit quaternion: dropped
   std::atomic<std::uint64_t> states_out_of_order{0};   // sequence <= the last processed tick
+  std::atomic<std::uint64_t> states_repeated{0};  // the last sampled tick again (restarted sim)
+  std::atomic<std::uint64_t> samples_republished{0};  // TrustState(n) re-sent for such a repeat
   std::atomic<std::uint64_t> esdf_received{0};     // valid LocalEsdf samples taken
   std::atomic<std::uint64_t> esdf_malformed{0};    // inconsistent layout / non-finite: dropped
   std::atomic<std::uint64_t> esdf_in_place{0};    // lockstep samples read in the loaned ESDF
@@ -105,6 +109,8 @@ class TrustNode {
   mission::TrustEstimator estimator_;
   bool have_processed_{false};
   std::uint64_t last_sequence_{0};
+  VehicleStateMsg last_state_msg_;  // the state of last_sequence_
+  bool have_published_{false};      // trust_msg_ holds TrustState(last_sequence_)
 
   // The newest held ESDF (see hold()).
   std::vector<float> held_distance_m_;

@@ -372,18 +372,29 @@ TEST(OperatorDds, CmdVelIsMappedClampedAndNanIgnored) {
   EXPECT_EQ(in->yaw_rate_radps(), 0.0);
   EXPECT_EQ(in->input_count(), 1u);
 
-  // WHEN VehicleState(20) is repeated THEN it is stale: no second OperatorInput(20)
+  // WHEN VehicleState(20) is repeated unchanged (a restarted sim resending its uncommitted tick,
+  // docs/loop.md) THEN OperatorInput(20) is re-sent exactly as it was, without a new command
+  // being read; and an older tick (15) afterwards is stale: no second OperatorInput(15)
   sendState(20);
+  settle();
+  sendState(15);
   sendState(25);
   ASSERT_TRUE(sink.waitFor(25, 10.0).has_value()) << node.out();
-  int twenties = 0;
-  for (const OperatorInput& m : sink.all()) twenties += m.sequence_number() == 20 ? 1 : 0;
-  EXPECT_EQ(twenties, 1);
+  std::vector<OperatorInput> twenties;
+  int fifteens = 0;
+  for (const OperatorInput& m : sink.all()) {
+    if (m.sequence_number() == 20) twenties.push_back(m);
+    fifteens += m.sequence_number() == 15 ? 1 : 0;
+  }
+  ASSERT_EQ(twenties.size(), 2u);
+  EXPECT_TRUE(twenties[0] == twenties[1]);
+  EXPECT_EQ(fifteens, 1);
 
   EXPECT_EQ(node.finish(true), 0) << node.out();
   const std::string& out = node.out();
   for (const char* counter : {"twists=2 ", "rejected=1 ", "clamped=1 ", "silence_timeouts=1",
-                              "malformed=1 ", "stale=1 ", "published=5 "}) {
+                              "malformed=1 ", "stale=1 ", "repeated=1 ", "republished=1 ",
+                              "published=5 "}) {
     EXPECT_NE(out.find(counter), std::string::npos) << counter << " in " << out;
   }
 }

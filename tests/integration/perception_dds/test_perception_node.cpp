@@ -16,6 +16,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cmath>
@@ -494,6 +495,55 @@ TEST_F(PerceptionNodeTest, MalformedAndLateCloudsAreDroppedAndCountedAndTheNextV
             std::string::npos)
       << out;
   EXPECT_NE(out.find("esdf_published=2 last_sequence=25"), std::string::npos) << out;
+}
+
+// A restarted sim resends the tick it had not committed (docs/loop.md "Restarts in lockstep"):
+// the same cloud again gets its ESDF again, bit for bit, and is not integrated a second time.
+TEST_F(PerceptionNodeTest, RepeatedCloudGetsItsEsdfAgainWithoutIntegratingItTwice) {
+  keep_grids_ = true;
+  startNode({"--lockstep"});
+  ASSERT_TRUE(publishWall(0, 0.00));
+  ASSERT_TRUE(waitForEsdf(0, 10.0)) << node_->stderrText();
+  ASSERT_TRUE(publishWall(5, 0.05));
+  ASSERT_TRUE(waitForEsdf(5, 10.0)) << node_->stderrText();
+  const std::vector<float> first = find(5)->distance_m;
+  ASSERT_FALSE(first.empty());
+
+  // WHEN cloud 5 arrives again, unchanged
+  ASSERT_TRUE(publishWall(5, 0.05));
+  const auto count5 = [&] {
+    return std::count_if(got_.begin(), got_.end(), [](const EsdfSeen& e) { return e.sequence == 5; });
+  };
+  const auto end = Clock::now() + std::chrono::seconds(10);
+  while (count5() < 2 && Clock::now() < end) {
+    waitForEsdf(std::numeric_limits<std::uint64_t>::max(), 0.1);
+  }
+  // THEN LocalEsdf(5) is published again with the same stamp, window and distances
+  ASSERT_EQ(count5(), 2) << node_->stderrText();
+  const EsdfSeen& again = got_.back();
+  EXPECT_EQ(again.sequence, 5u);
+  expectWallEsdf(again, 5, 0.05);
+  EXPECT_TRUE(again.distance_m == first) << "the ESDF of the unchanged map is LocalEsdf(5) again";
+
+  // AND a cloud 5 with another stamp is still out of sequence (no ESDF), the next tick works
+  ASSERT_TRUE(publishWall(5, 0.07));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_TRUE(publishWall(10, 0.10));
+  ASSERT_TRUE(waitForEsdf(10, 10.0)) << node_->stderrText();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  waitForEsdf(std::numeric_limits<std::uint64_t>::max(), 0.0);
+  EXPECT_EQ(got_.size(), 4u);
+  EXPECT_EQ(count5(), 2);
+
+  EXPECT_EQ(node_->stop(SIGINT), 0) << node_->stderrText();
+  const std::string out = node_->stdoutText();
+  // Four clouds integrated would mean the repeat was counted twice in the log-odds.
+  EXPECT_NE(out.find("clouds_received=5 integrated=3 oversize=0 bad_stamp=0 out_of_sequence=1 "),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("esdf_published=4 last_sequence=10"), std::string::npos) << out;
+  EXPECT_NE(out.find("clouds_repeated=1 esdf_republished=1"), std::string::npos) << out;
+  EXPECT_NE(node_->stderrText().find("cloud 5 repeated"), std::string::npos);
 }
 
 TEST_F(PerceptionNodeTest, BadConfigExitsWithCode2NamingTheKey) {

@@ -334,6 +334,75 @@ TEST_F(PlannerDds, LockstepPlansRefusesStaleEsdfAndCountsMalformedInputs) {
   EXPECT_NE(out.find("esdf_missing=2 "), std::string::npos) << out;
 }
 
+// A restarted sim resends the cycle tick it had not committed (docs/loop.md "Restarts in
+// lockstep"): the planner answers it with what it sent, without planning it again.
+TEST_F(PlannerDds, LockstepRepeatOfTheLastTickIsAnsweredWithoutPlanningAgain) {
+  PlannerProcess planner(1.0);
+  ASSERT_TRUE(planner.spawned());
+  ASSERT_TRUE(matched(20.0)) << "planner endpoints did not match; stdout:\n" << planner.output();
+  sendTrust(0);
+  sendInput(0, 1.0, 1);
+  sendState(0);
+  ASSERT_TRUE(repeatEsdfUntilStatus(0, 10.0)) << planner.output();
+  sendEsdf(5);
+  sendTrust(5);
+  sendInput(5, 1.0, 2);
+  sendState(5);
+  const auto s5 = status(5, 10.0);
+  ASSERT_TRUE(s5) << planner.output();
+  const auto t5 = trajectory(5, 2.0);
+  ASSERT_TRUE(t5) << "tick 5 planned a trajectory (" << s5->message().to_string() << ")";
+  {
+    std::lock_guard<std::mutex> lock(got_.mutex);
+    got_.statuses.erase(5);
+    got_.trajectories.erase(5);
+  }
+
+  // WHEN VehicleState(5) arrives again, unchanged (no new inputs before it)
+  sendState(5);
+  // THEN PlannerStatus(5) and Trajectory(5) come again, exactly as the first time (the same
+  // cycle number and even the same cycle time: nothing was planned)
+  const auto again = status(5, 5.0);
+  ASSERT_TRUE(again) << planner.output();
+  EXPECT_TRUE(*again == *s5);
+  EXPECT_EQ(again->sequence_number(), s5->sequence_number());
+  EXPECT_EQ(again->total_ms(), s5->total_ms());
+  const auto t_again = trajectory(5, 2.0);
+  ASSERT_TRUE(t_again);
+  EXPECT_TRUE(*t_again == *t5);
+
+  // AND the inputs of tick 5 resent by the other services afterwards are late and ignored:
+  // tick 10 is the next cycle (cycle number + 1) and plans with tick 10's command
+  sendEsdf(5);
+  sendTrust(5);
+  sendInput(5, 1.0, 2);
+  sendEsdf(10);
+  sendTrust(10);
+  sendInput(10, 0.5, 3);
+  sendState(10);
+  const auto s10 = status(10, 10.0);
+  ASSERT_TRUE(s10) << planner.output();
+  EXPECT_EQ(s10->sequence_number(), s5->sequence_number() + 1);
+  EXPECT_NE(s10->result(), PlannerStatus_Constants::RESULT_STALE_ESDF) << s10->message().to_string();
+  EXPECT_DOUBLE_EQ(s10->command_forward_velocity_mps(), 0.5);
+  EXPECT_EQ(s10->input_count(), 3u);
+
+  // WHEN an older cycle state comes (tick 5 after 10) THEN it is dropped, nothing re-sent
+  {
+    std::lock_guard<std::mutex> lock(got_.mutex);
+    got_.statuses.erase(5);
+  }
+  sendState(5);
+  EXPECT_FALSE(status(5, 1.0)) << "only the last tick is answered again";
+
+  EXPECT_EQ(planner.interrupt(10.0), 0);
+  const std::string out = planner.output();
+  EXPECT_NE(out.find("cycles=3 "), std::string::npos) << out;
+  EXPECT_NE(out.find("wait_timeouts=0 state_stale=1 repeated_states=1 republished=1 "),
+            std::string::npos)
+      << out;
+}
+
 TEST_F(PlannerDds, RealtimeUsesNewestInputsAndRefusesAnOldEsdfByStamp) {
   // GIVEN trustfly-planner in realtime mode
   PlannerProcess planner(0.0);

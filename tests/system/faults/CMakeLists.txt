@@ -21,15 +21,15 @@ else()
 endif()
 
 # One mission per fault, realtime at speed 1 (docs/reliability.md says why); each under ~2 min.
-# Exit code 77 (no root / no tool) marks the test skipped.
+# `resume` flies lockstep instead: the sim killed and restarted from its checkpoint mid-flight,
+# the whole flight then compared with the uninterrupted batch flight of the same seed
+# (docs/loop.md "Restarts in lockstep"). Exit code 77 (no root / no tool) marks a test skipped.
 set(_faults
   "kill_each_service\;kill\;110"
   "planner_host_silent\;cut\;111"
   "link_loss_delay\;lossy\;112"
-  "esdf_stops\;esdf\;113")
-# Not registered: `fault_mission.py resume` (the sim killed in a lockstep flight, compared with
-# the batch flight). The sim resumes, but the lockstep loop then stalls (docs/reliability.md,
-# "Known limits"); run it by hand once that is fixed.
+  "esdf_stops\;esdf\;113"
+  "sim_restart_lockstep\;resume\;114")
 foreach(_entry ${_faults})
   list(GET _entry 0 _name)
   list(GET _entry 1 _scenario)

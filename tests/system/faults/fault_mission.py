@@ -17,8 +17,10 @@ really happened, so a test cannot pass by accident.
            them (iptables statistic + NFQUEUE/nfq_delay) for the whole flight: it completes.
   esdf     perception frozen (SIGSTOP) for 6 s: the planner refuses to plan (STALE_ESDF), the
            vehicle hovers, and flies on when the ESDF returns.
-  resume   lockstep: the sim is killed mid-flight and restarted with its checkpoint; the resumed
-           flight ends like the batch flight of the same seed (trustfly-mission) within tolerance.
+  resume   lockstep: the sim is killed mid-flight (while every other service holds the tick it had
+           not committed) and restarted with its checkpoint; each service re-publishes its output
+           of the resent tick, and the resumed flight equals the uninterrupted batch flight of
+           the same seed (trustfly-mission) in every metric and timeline value but wall times.
 
 All but `resume` run realtime at speed 1 (why: docs/reliability.md). The services are started and
 restarted by this script's own restart loop (back-off 0.5 s doubling to 4 s, 3 restarts per
@@ -535,10 +537,43 @@ def scenario_lossy(fleet, report, net, args):
         check(fleet.services[n].restarts == 0, f"trustfly-{n} ran through without a restart")
 
 
+def compare_with_batch(report, batch_dir):
+    """Differences between two flights' metrics.json and timeline.csv, except wall time (the
+    planner's cycle times) and the synthetic pilot's own trust (no message carries it): the
+    comparison of tests/system/mission_dds/fly_both_methods.sh --compare-batch."""
+    wall_or_private = {"planner_cycle_ms_p50", "planner_cycle_ms_p99", "avg_pilot_trust",
+                       "planner_ms", "pilot_trust"}
+    d, b = (json.load(open(os.path.join(p, "metrics.json"))) for p in (report, batch_dir))
+    problems = [f"{k}: {d.get(k)} vs {b.get(k)}" for k in sorted(set(d) | set(b))
+                if k not in wall_or_private and d.get(k) != b.get(k)]
+    rows = [list(csv.DictReader(open(os.path.join(p, "timeline.csv")))) for p in (report, batch_dir)]
+    if len(rows[0]) != len(rows[1]):
+        problems.append(f"timeline rows {len(rows[0])} vs {len(rows[1])}")
+    for i, (rd, rb) in enumerate(zip(*rows)):
+        cols = [k for k in rd if k not in wall_or_private and rd[k] != rb.get(k)]
+        if cols:
+            problems.append(f"timeline row {i + 1} (t = {rd['t_s']} s) first differs in "
+                            + ", ".join(f"{k} {rd[k]} vs {rb.get(k)}" for k in cols[:4]))
+            break
+    return d, b, problems, len(rows[0])
+
+
 def scenario_resume(fleet, report, net, args):
+    """The sim killed in a lockstep flight while the services hold the tick it had not
+    committed; the restarted sim resends that tick, every service re-publishes what it sent for
+    it (docs/loop.md "Restarts in lockstep"), and the flight is the uninterrupted one."""
+    planner = fleet.services["planner"]
     t = wait_sim_time(fleet, 12.0, timeout_s=280)
-    log(f"sim time {t:.2f} s")
+    # Freeze the planner first: the sim then stops at a cycle tick n waiting for
+    # PlannerStatus(n) after perception, trust and the operator have handled n, so the kill
+    # always lands in the case that needs the rule (every service already handled the tick the
+    # restarted sim resends). The planner finishes n after the kill, into the void.
+    os.kill(planner.proc.pid, signal.SIGSTOP)
+    time.sleep(1.0)
+    log(f"planner frozen at sim time {t:.2f} s; the sim waits at {sim_time(fleet):.2f} s")
     fleet.kill9("sim")
+    time.sleep(0.3)
+    os.kill(planner.proc.pid, signal.SIGCONT)
     fleet.wait_restarted("sim", 1)
     fleet.mission_over.wait(timeout=280)
     m = check_mission(report, fleet.sim_rc)
@@ -547,20 +582,39 @@ def scenario_resume(fleet, report, net, args):
           "the sim was killed once and restarted")
     found = re.findall(r"resumed from .* at tick (\d+)", s.log_text())
     check(len(found) == 1 and int(found[0]) >= 1000, f"it resumed at tick {found}")
+    for n in ORDER:
+        check(fleet.services[n].restarts == 0, f"trustfly-{n} ran through without a restart")
+    # Each service saw the resent cycle tick once and answered it from what it had sent.
+    expect = {"perception": ("clouds_repeated", "esdf_republished"),
+              "trust": ("repeated_states", "republished"),
+              "operator": ("repeated", "republished"),
+              "planner": ("repeated_states", "republished")}
+    for n, keys in expect.items():
+        c = counters_of(fleet.services[n])
+        check(all(c.get(k) == 1 for k in keys),
+              f"trustfly-{n} re-published its output of the resent tick once "
+              f"({', '.join(f'{k}={c.get(k)}' for k in keys)})")
+    pc = counters_of(planner)
+    check(pc.get("wait_timeouts") == 0 and pc.get("stale_esdf") == 0,
+          f"the planner never waited out a timeout nor lacked an ESDF (wait_timeouts="
+          f"{pc.get('wait_timeouts')}, stale_esdf={pc.get('stale_esdf')})")
+    sc = final_counters(s)
+    check(sc.get("status_wait_timeouts") == 0 and sc.get("trajectory_wait_timeouts") == 0,
+          f"the restarted sim got every PlannerStatus and Trajectory it waited for "
+          f"({sc.get('status_wait_timeouts')} / {sc.get('trajectory_wait_timeouts')} timeouts)")
     check_continuous(read_timeline(report), m)
-    # The uninterrupted reference: the batch flight of the same seed (docs/loop.md: a lockstep
-    # distributed flight and a batch flight agree).
+    # The uninterrupted reference: the batch flight of the same seed, which a lockstep
+    # distributed flight equals exactly (docs/loop.md "Batch and distributed").
     batch_dir = os.path.join(os.path.dirname(report), "batch")
-    exe = os.path.join(args.build, "services", "mission", "app", "trustfly-mission")
+    exe = os.path.join(args.build, "services", "mission", "trustfly-mission")
     r = subprocess.run([exe, "--forest", FOREST, "--method", METHOD, "--pilot", str(PILOT),
-                        "--seed", str(SEED), "--out", batch_dir], capture_output=True, text=True)
-    check(r.returncode == 0, f"the batch flight ran (exit {r.returncode})")
-    with open(os.path.join(batch_dir, "metrics.json")) as f:
-        b = json.load(f)
-    for key, tol in (("duration_s", 0.03), ("distance_m", 0.03), ("avg_velocity_mps", 0.03)):
-        rel = abs(m[key] - b[key]) / max(1e-9, abs(b[key]))
-        check(rel <= tol, f"{key}: resumed {m[key]:.3f} vs uninterrupted {b[key]:.3f} "
-                          f"({100 * rel:.2f} % <= {100 * tol:.0f} %)")
+                        "--seed", str(SEED), "--out", batch_dir, "--quiet"],
+                       capture_output=True, text=True)
+    check(r.returncode == 0, f"the batch flight ran (exit {r.returncode}) {r.stderr[-500:]}")
+    d, b, problems, rows = compare_with_batch(report, batch_dir)
+    check(not problems, "the resumed flight equals the uninterrupted batch flight in every metric "
+                        f"and timeline value ({d['duration_s']:.2f} s, {d['distance_m']:.2f} m, "
+                        f"{rows} rows){': ' + '; '.join(problems[:6]) if problems else ''}")
 
 
 SCENARIOS = {
