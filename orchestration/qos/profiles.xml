@@ -74,6 +74,31 @@
       </rtps>
     </participant>
 
+    <!-- As trustfly_localhost without the SHM transport (small samples over UDP loopback; the
+         bulk topics' data sharing is transport-independent and stays zero-copy). For the lockstep
+         sim-restart test: Fast DDS 2.9's SHM listener can spin forever (100 % CPU, nothing
+         received) when a peer is killed with -9 while the listener's process is stopped
+         (SIGSTOP) and the restarted peer cleans the dead one's segment (docs/reliability.md,
+         Known limits). -->
+    <participant profile_name="trustfly_localhost_udp">
+      <rtps>
+        <name>trustfly</name>
+        <builtin>
+          <initialPeersList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+        <userTransports>
+          <transport_id>trustfly_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
     <participant profile_name="trustfly_multihost">
       <rtps>
         <name>trustfly</name>
