@@ -538,24 +538,12 @@ def scenario_lossy(fleet, report, net, args):
 
 
 def compare_with_batch(report, batch_dir):
-    """Differences between two flights' metrics.json and timeline.csv, except wall time (the
-    planner's cycle times) and the synthetic pilot's own trust (no message carries it): the
-    comparison of tests/system/mission_dds/fly_both_methods.sh --compare-batch."""
-    wall_or_private = {"planner_cycle_ms_p50", "planner_cycle_ms_p99", "avg_pilot_trust",
-                       "planner_ms", "pilot_trust"}
-    d, b = (json.load(open(os.path.join(p, "metrics.json"))) for p in (report, batch_dir))
-    problems = [f"{k}: {d.get(k)} vs {b.get(k)}" for k in sorted(set(d) | set(b))
-                if k not in wall_or_private and d.get(k) != b.get(k)]
-    rows = [list(csv.DictReader(open(os.path.join(p, "timeline.csv")))) for p in (report, batch_dir)]
-    if len(rows[0]) != len(rows[1]):
-        problems.append(f"timeline rows {len(rows[0])} vs {len(rows[1])}")
-    for i, (rd, rb) in enumerate(zip(*rows)):
-        cols = [k for k in rd if k not in wall_or_private and rd[k] != rb.get(k)]
-        if cols:
-            problems.append(f"timeline row {i + 1} (t = {rd['t_s']} s) first differs in "
-                            + ", ".join(f"{k} {rd[k]} vs {rb.get(k)}" for k in cols[:4]))
-            break
-    return d, b, problems, len(rows[0])
+    """The comparison of fly_both_methods.sh --compare-batch (tests/system/mission_dds/
+    compare_flights.py): every metric and timeline value but wall times and the pilot's trust."""
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..",
+                                    "mission_dds"))
+    import compare_flights
+    return compare_flights.compare(report, batch_dir)
 
 
 def scenario_resume(fleet, report, net, args):

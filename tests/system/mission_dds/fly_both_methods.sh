@@ -46,28 +46,7 @@ PY
        --seed 1 --out "$batch" --quiet > "$work/$method-batch.log" 2>&1; then
     echo "FAIL $method: batch flight failed"; tail -20 "$work/$method-batch.log"; fail=$((fail + 1)); continue
   fi
-  agree=$(/usr/bin/python3 - "$out" "$batch" <<'PY'
-import csv, json, os, sys
-dist, batch = sys.argv[1:3]
-wall_or_private = {"planner_cycle_ms_p50", "planner_cycle_ms_p99", "avg_pilot_trust",
-                   "planner_ms", "pilot_trust"}
-d, b = (json.load(open(os.path.join(p, "metrics.json"))) for p in (dist, batch))
-problems = [f"{k}: {d.get(k)} vs {b.get(k)}" for k in sorted(set(d) | set(b))
-            if k not in wall_or_private and d.get(k) != b.get(k)]
-rows = [list(csv.DictReader(open(os.path.join(p, "timeline.csv")))) for p in (dist, batch)]
-if len(rows[0]) != len(rows[1]):
-    problems.append(f"timeline rows {len(rows[0])} vs {len(rows[1])}")
-for i, (rd, rb) in enumerate(zip(*rows)):
-    cols = [k for k in rd if k not in wall_or_private and rd[k] != rb.get(k)]
-    if cols:
-        problems.append(f"timeline row {i + 1} (t = {rd['t_s']} s) first differs in "
-                        + ", ".join(f"{k} {rd[k]} vs {rb.get(k)}" for k in cols[:4]))
-        break
-shown = f"{d['duration_s']:.2f} s, {d['distance_m']:.2f} m, {d['num_inputs']} inputs, {len(rows[0])} rows"
-print(("; ".join(problems[:6]) + " | ") if problems else "ok: identical, ", end="")
-print(shown)
-PY
-)
+  agree=$(/usr/bin/python3 "$root/tests/system/mission_dds/compare_flights.py" "$out" "$batch")
   if [[ $agree == ok* ]]; then echo "PASS $method distributed = batch: $agree"; passed=$((passed + 1));
   else echo "FAIL $method distributed vs batch: $agree"; fail=$((fail + 1)); fi
 done
