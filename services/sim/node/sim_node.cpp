@@ -20,6 +20,7 @@ namespace {
 using trustfly_msgs::msg::PlannerStatus_Constants::RESULT_FALLBACK_BRAKE;
 using trustfly_msgs::msg::PlannerStatus_Constants::RESULT_FALLBACK_PRIMITIVE;
 using trustfly_msgs::msg::PlannerStatus_Constants::RESULT_NO_STATE;
+using trustfly_msgs::msg::PlannerStatus_Constants::RESULT_STALE_ESDF;
 using trustfly_msgs::msg::PlannerStatus_Constants::RESULT_OK;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -313,7 +314,11 @@ void SimNode::drainInbox() {
       }
       continue;
     }
-    last_status_time_s_ = sim_.time();  // the planner is alive (even if this one is late)
+    // The planner is alive (even if this one is late) and planning: a STALE_ESDF status says it
+    // cannot plan, so for the watchdog it counts as silence. Otherwise the vehicle would fly its
+    // last plan out to the end, at speed, while the map is gone (seen: a contact 1.8 s into an
+    // ESDF outage, the plan ending 0.5 m from a trunk at 1.75 m/s).
+    if (s.result() != RESULT_STALE_ESDF) last_status_time_s_ = sim_.time();
     const std::uint64_t key = s.planned_from_sequence();
     if (options_.lockstep && key < given_up_before_) {
       ++counters_.statuses_late;
@@ -438,7 +443,7 @@ void SimNode::checkPlanWatchdog(double now_s) {
   std::string why;
   if (!sim_.setTrajectory(*cut, &why)) return;
   ++counters_.watchdog_brakes;
-  std::fprintf(stderr, "trustfly-sim: no planner status for %.2f s at t = %.2f s: braking to a hover\n",
+  std::fprintf(stderr, "trustfly-sim: no plan (planner silent or without an ESDF) for %.2f s at t = %.2f s: braking to a hover\n",
                silence_s, now_s);
   JournalEvent e;
   e.kind = JournalEvent::Kind::kTrajectoryBeforeState;
