@@ -447,7 +447,7 @@ def scenario_kill(fleet, report, net, args):
           f"the restarted sim resumed the flight from its checkpoint ({found})")
     check_continuous(read_timeline(report), m)
     # The sim's first incarnation died with its counters: its log line tells.
-    brakes = sim_log.count("no planner status for")
+    brakes = sim_log.count("braking to a hover")  # the plan watchdog's log line
     check(brakes >= 1, f"the planner's death made the vehicle brake ({brakes} watchdog brake(s))")
 
 
