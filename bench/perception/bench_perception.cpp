@@ -192,6 +192,16 @@ int main(int argc, char** argv) {
     const Series head = runOurs(cfg, world, std::max(20, frames / 5), &writes, &occupied);
     report.metric("default_observed_over_exact", head.observed_voxels / ours_exact.observed_voxels);
 
+    // ---- ours, unknown next to obstacles left free (no shadow dilation): its cost ------------
+    LocalMapper::Config no_shadow = cfg;
+    no_shadow.unknown_near_obstacle_m = 0.0;
+    const Series ours_no_shadow =
+        runOurs(no_shadow, world, std::max(20, frames / 5), &writes, &occupied);
+    addRow(&report, "local grid + FH EDT (unknown_near_obstacle_m 0: no shadow)", ours_no_shadow);
+    report.metric("no_shadow_update_ms_p50", percentile(ours_no_shadow.total_ms, 50));
+    report.metric("no_shadow_esdf_ms_p50", percentile(ours_no_shadow.esdf_ms, 50));
+    report.metric("shadow_esdf_ms_p50_same_frames", percentile(head.esdf_ms, 50));
+
     // ---- ours, hits-only clouds (the simulator's sensor format) ------------------------------
     double hit_points = 0.0;
     const Series ours_hits =

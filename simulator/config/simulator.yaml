@@ -27,7 +27,8 @@ simulator:
     rate_gain_per_s: 32.0          # [1/s]   k_Omega / inertia, roll and pitch
     yaw_gain_per_s2: 36.0          # [1/s^2] k_R / inertia, yaw
     yaw_rate_gain_per_s: 12.0      # [1/s]   k_Omega / inertia, yaw
-    yaw_follow_min_speed_mps: 0.3  # [m/s] below this reference speed the yaw is held
+    yaw_follow_min_speed_mps: 0.3  # [m/s] below this reference speed the yaw is held...
+    hover_yaw_follows_operator: true  # ...and turns at the operator's yaw-rate command
     max_tilt_rad: 0.9              # [rad] limit of the commanded thrust tilt
     drag_feedforward: true         # add linear_drag_nspm * v_ref to the commanded force
 

@@ -18,7 +18,8 @@ ControlOutput SE3Controller::compute(const QuadrotorState& state,
   const Eigen::Vector3d e3(0.0, 0.0, 1.0);
   const Eigen::Matrix3d R = state.attitude_WB.toRotationMatrix();
 
-  // Yaw along the reference velocity; held when the reference is slow so hovering does not spin.
+  // Yaw along the reference velocity; held when the reference is slow so hovering does not spin,
+  // except that it turns at the operator's yaw-rate command then (turning on the spot).
   const double speed_xy = ref.velocity_W.head<2>().norm();
   double yaw_rate_ref = 0.0;
   if (speed_xy >= config_.yaw_follow_min_speed_mps) {
@@ -27,6 +28,11 @@ ControlOutput SE3Controller::compute(const QuadrotorState& state,
     yaw_rate_ref = (ref.velocity_W.x() * ref.acceleration_W.y() -
                     ref.velocity_W.y() * ref.acceleration_W.x()) /
                    (speed_xy * speed_xy);
+  } else if (config_.hover_yaw_follows_operator && reference.hover_yaw_rate_radps != 0.0 &&
+             std::isfinite(reference.hover_yaw_rate_radps) && reference.dt_s > 0.0) {
+    yaw_rate_ref = reference.hover_yaw_rate_radps;
+    const double yaw = held_yaw_rad_ + yaw_rate_ref * reference.dt_s;
+    held_yaw_rad_ = std::atan2(std::sin(yaw), std::cos(yaw));
   }
   const double yaw = held_yaw_rad_;
   out.yaw_desired_rad = yaw;

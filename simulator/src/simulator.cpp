@@ -37,6 +37,7 @@ void Simulator::resetHover(const Eigen::Vector3d& position_W, double yaw_rad) {
   quadrotor_.setState(s);
   follower_.resetHover(position_W);
   controller_.setHeldYaw(yaw_rad);
+  operator_yaw_rate_radps_ = 0.0;
   last_reference_ = FlatOutput{};
   last_reference_.position_W = position_W;
   acceleration_W_.setZero();
@@ -58,6 +59,8 @@ bool Simulator::step() {
   last_reference_ = follower_.reference(t, dt_s_, s.position_W, s.velocity_W);
   ControlReference reference;
   reference.flat = last_reference_;
+  reference.hover_yaw_rate_radps = operator_yaw_rate_radps_;
+  reference.dt_s = dt_s_;
   last_control_ = controller_.compute(s, reference);
   if (last_control_.saturated) ++saturated_steps_;
   if (!last_control_.rotor_speeds_radps.allFinite()) {

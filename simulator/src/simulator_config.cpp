@@ -60,6 +60,7 @@ void readController(ConfigReader r, ControllerConfig* c) {
   r.read("yaw_gain_per_s2", &c->yaw_gain_per_s2, 0.0, 1e6);
   r.read("yaw_rate_gain_per_s", &c->yaw_rate_gain_per_s, 0.0, 1e4);
   r.read("yaw_follow_min_speed_mps", &c->yaw_follow_min_speed_mps, 0.0, 10.0);
+  r.read("hover_yaw_follows_operator", &c->hover_yaw_follows_operator);
   r.read("max_tilt_rad", &c->max_tilt_rad, 0.05, 1.5);
   r.read("drag_feedforward", &c->drag_feedforward);
   r.finish();

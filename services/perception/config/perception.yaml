@@ -22,6 +22,8 @@ perception:
     log_odds_max: 2.0
     occupied_threshold_log_odds: 0.0
     unknown_as: free               # free | occupied
+    unknown_near_obstacle_m: 0.3   # with free: unknown voxels this close to an obstacle count as
+                                   # occupied in the ESDF (a trunk's unseen side); 0 = off
     ground_as_obstacle: true
     ground_z_m: 0.0
     ground_hit_tolerance_m: 0.05

@@ -347,7 +347,7 @@ std::string PerceptionNode::summary() const {
       "out_of_order=%llu) points_non_finite_skipped=%llu esdf_published=%llu "
       "last_sequence=%llu esdf_loan_failures=%llu esdf_failures=%llu occupancy_published=%llu "
       "update_ms_mean=%.2f update_ms_max=%.2f cloud_published=%llu esdf_slice_published=%llu "
-      "clouds_repeated=%llu esdf_republished=%llu",
+      "clouds_repeated=%llu esdf_republished=%llu shadow_voxels_last=%llu",
       static_cast<unsigned long long>(c.clouds_received),
       static_cast<unsigned long long>(integrated),
       static_cast<unsigned long long>(c.clouds_oversize),
@@ -367,7 +367,8 @@ std::string PerceptionNode::summary() const {
       static_cast<unsigned long long>(c.cloud_published),
       static_cast<unsigned long long>(c.esdf_slice_published),
       static_cast<unsigned long long>(c.clouds_repeated),
-      static_cast<unsigned long long>(c.esdf_republished));
+      static_cast<unsigned long long>(c.esdf_republished),
+      static_cast<unsigned long long>(m.shadow_voxels_last));
   return line;
 }
 

@@ -479,6 +479,7 @@ void SimNode::recordCycle(std::uint64_t n, const VehicleStateSample& state,
   if (status != nullptr) {
     recorder_.onTrust(status->trust_used);
     recorder_.onInputs(status->input_count);
+    sim_.setOperatorYawRate(status->command.y());  // turning on the spot while hovering
   }
   mission::TimelineRow row;
   row.t_s = state.time_s;

@@ -383,9 +383,14 @@ std::vector<float> pointAt(const sensor_msgs::msg::PointCloud2& c, std::size_t i
 }
 
 TEST_F(PerceptionNodeTest, DisplayCloudAndEsdfSliceCarryTheWallAtFiveHertzOfSimTime) {
-  // GIVEN the node (display periods 0.2 s of sim time by default) and the ESDF grids kept
+  // GIVEN the node (display periods 0.2 s of sim time by default) and the ESDF grids kept, with
+  // the unseen space round the wall left free (the analytic check below measures the wall; the
+  // default takes unknown voxels within 0.3 m of it as occupied, and a few voxels in front of it
+  // that no deduplicated ray crossed would count)
   keep_grids_ = true;
-  startNode({"--lockstep"});
+  const std::string config = dir_ + "/no_shadow.yaml";
+  std::ofstream(config) << "perception:\n  local_map:\n    unknown_near_obstacle_m: 0.0\n";
+  startNode({"--lockstep", "--config", config});
   // WHEN five wall clouds arrive at 20 Hz of sim time (stamps 0.00 .. 0.20)
   for (int k = 0; k <= 4; ++k) {
     ASSERT_TRUE(publishWall(5u * k, 0.05 * k));

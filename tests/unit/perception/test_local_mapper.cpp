@@ -124,7 +124,11 @@ TEST(LocalMapper, GivenRayCastScansOfAnalyticWorldWhenEsdfComputedThenObservedFr
 }
 
 TEST(LocalMapper, GivenWallWhenIntegratedThenRaysClearFreeSpaceAndNewObstacleAppearsNextUpdate) {
-  LocalMapper mapper(smallConfig());  // exact ray casting (the default)
+  // Exact ray casting (the default); the wall's unknown surroundings are not taken as occupied
+  // here, so the ESDF measures the distance to the wall itself.
+  LocalMapper::Config cfg = smallConfig();
+  cfg.unknown_near_obstacle_m = 0.0;
+  LocalMapper mapper(cfg);
   ASSERT_EQ(mapper.config().ray_early_stop_voxels, 0);
   const Eigen::Vector3d o(0.0, 0.0, 1.5);
   std::string err;
@@ -194,9 +198,11 @@ TEST(LocalMapper, GivenBundledRaysWhenComparedWithFullCastingThenStatesAgreeOrSt
   world.boxes = {{{2.5, -1.5, 1.2}, {0.4, 0.3, 0.5}, 0.4}};
   const Eigen::Vector3d o(0.1, -0.2, 1.4);
   const auto pts = scan(world, o, 360, 160, 10.0);  // < max_points
-  LocalMapper::Config full_cfg = smallConfig(128, 128);
+  LocalMapper::Config bundled_cfg = smallConfig(128, 128);
+  bundled_cfg.unknown_near_obstacle_m = 0.0;  // for the ESDF comparison at the end
+  LocalMapper::Config full_cfg = bundled_cfg;
   full_cfg.dedupe_rays = false;
-  LocalMapper full(full_cfg), bundled(smallConfig(128, 128));
+  LocalMapper full(full_cfg), bundled(bundled_cfg);
   std::string err;
   ASSERT_TRUE(full.integrate(cloudOf(pts, o, 1.0), &err)) << err;
   ASSERT_TRUE(bundled.integrate(cloudOf(pts, o, 1.0), &err)) << err;
@@ -217,7 +223,7 @@ TEST(LocalMapper, GivenBundledRaysWhenComparedWithFullCastingThenStatesAgreeOrSt
         }
       }
   EXPECT_LT(lost, 0.03 * full_free) << lost << " of " << full_free;
-  // ...so with unknown_as free the ESDFs are identical
+  // ...so with unknown_as free (and no unknown taken as occupied) the ESDFs are identical
   std::vector<float> ea(full.numVoxels()), eb(bundled.numVoxels());
   ASSERT_TRUE(full.computeEsdf(ea.data(), ea.size()));
   ASSERT_TRUE(bundled.computeEsdf(eb.data(), eb.size()));
@@ -232,6 +238,7 @@ TEST(LocalMapper, GivenScrollsAndCloudsWhenEsdfComputedThenItIsTheEdtOfTheVoxelS
   for (const char* policy : {"free", "occupied"}) {
     LocalMapper::Config cfg = smallConfig();
     cfg.unknown_as = policy;
+    cfg.unknown_near_obstacle_m = 0.0;  // the plain policy (the next test covers the shadow)
     LocalMapper mapper(cfg);
     std::string err;
     for (int k = 0; k < 6; ++k) {
@@ -263,6 +270,115 @@ TEST(LocalMapper, GivenScrollsAndCloudsWhenEsdfComputedThenItIsTheEdtOfTheVoxelS
     EXPECT_EQ(esdf, expected) << policy;
     EXPECT_GT(mapper.stats().window_shifts, 3u);
   }
+}
+
+TEST(LocalMapper, GivenUnknownNearObstaclesWhenEsdfComputedThenItIsTheEdtOfTheShadowedStates) {
+  // GIVEN trunks scanned from one side only while the window scrolls, with unknown voxels within
+  // 0.3 m of an occupied one taken as occupied
+  World world;
+  world.cylinders = {{{1.6, 1.5}, 0.25, -1.0, 3.5}, {{3.0, -0.8}, 0.3, -1.0, 3.5}};
+  LocalMapper::Config cfg = smallConfig();
+  cfg.unknown_near_obstacle_m = 0.3;
+  LocalMapper mapper(cfg);
+  std::string err;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector3d o(0.37 * k, 0.11 * k - 0.3, 1.5);
+    mapper.recenter(o);
+    const auto pts = scan(world, o, 180, 60, 10.0);
+    ASSERT_TRUE(mapper.integrate(cloudOf(pts, o, 0.1 * k), &err)) << err;
+  }
+  // WHEN the ESDF is computed
+  std::vector<float> esdf(mapper.numVoxels());
+  ASSERT_TRUE(mapper.computeEsdf(esdf.data(), esdf.size()));
+  // THEN it equals a fresh SignedEdt of the states with, by brute force, every unknown voxel whose
+  // centre lies within 0.3 m of an occupied voxel's centre set occupied
+  const Eigen::Vector3i size = mapper.size();
+  auto at = [&](int x, int y, int z) { return x + size.x() * (y + size.y() * z); };
+  std::vector<std::uint8_t> occ(mapper.numVoxels());
+  std::vector<float> bound(size.z());
+  std::uint64_t shadowed = 0;
+  for (int z = 0; z < size.z(); ++z) {
+    bound[z] = float((mapper.windowOffset().z() + z + 0.5) * cfg.resolution_m - cfg.ground_z_m);
+    for (int y = 0; y < size.y(); ++y)
+      for (int x = 0; x < size.x(); ++x) {
+        const int s = mapper.voxelState(x, y, z);
+        bool o = s == 1;
+        for (int dz = -3; s == -1 && !o && dz <= 3; ++dz)
+          for (int dy = -3; !o && dy <= 3; ++dy)
+            for (int dx = -3; !o && dx <= 3; ++dx)
+              o = dx * dx + dy * dy + dz * dz <= 9 &&
+                  mapper.voxelState(x + dx, y + dy, z + dz) == 1;
+        shadowed += s == -1 && o;
+        occ[at(x, y, z)] = o;
+      }
+  }
+  // (unsigned inside: obstacle voxels read 0; the outside is the signed transform's, bit for bit)
+  SignedEdt edt(size);
+  std::vector<float> expected(mapper.numVoxels()), signed_esdf(mapper.numVoxels());
+  edt.compute(occ.data(), cfg.resolution_m, float(cfg.max_distance_m), bound.data(),
+              expected.data(), false);
+  EXPECT_EQ(esdf, expected);
+  edt.compute(occ.data(), cfg.resolution_m, float(cfg.max_distance_m), bound.data(),
+              signed_esdf.data(), true);
+  int inside = 0;
+  for (std::size_t i = 0; i < esdf.size(); ++i) {
+    if (occ[i]) {
+      EXPECT_EQ(esdf[i], std::min(0.0f, bound[i / (size.x() * size.y())]));
+      inside += signed_esdf[i] < 0.0f;
+    } else {
+      EXPECT_EQ(esdf[i], signed_esdf[i]);
+    }
+  }
+  EXPECT_GT(inside, 100);  // the shadowed trunks are thick: the signed transform goes negative
+  EXPECT_GT(shadowed, 500u);  // the trunks' unseen halves and more
+  EXPECT_EQ(mapper.stats().shadow_voxels_last, shadowed);
+}
+
+TEST(LocalMapper, GivenTrunkSeenFromOneSideWhenPassingItsFarSideThenEsdfDoesNotOverestimate) {
+  // GIVEN a trunk (radius 0.3 m) seen only from the west through a 90 degree forward camera
+  World world;
+  world.cylinders = {{{2.0, 0.0}, 0.3, -1.0, 3.5}};
+  const Eigen::Vector3d o(0.0, 0.0, 1.0);
+  std::vector<float> pts;
+  for (double el = -0.5; el <= 0.5; el += 0.01)
+    for (double az = -M_PI / 4; az <= M_PI / 4; az += 0.005) {
+      const Eigen::Vector3d dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
+                                std::sin(el));
+      double t = 11.0;
+      if (const auto hit = world.raycast(o, dir, 10.0)) t = *hit;
+      if (dir.z() < 0.0) t = std::min(t, -o.z() / dir.z());
+      const Eigen::Vector3d p = o + t * dir;
+      pts.insert(pts.end(), {float(p.x()), float(p.y()), float(p.z())});
+    }
+  // Points beside the trunk's unseen southern flank (the visible arc ends at -98.6 degrees),
+  // 0.15 .. 0.3 m from its surface: where a vehicle turning round the trunk flies, blind.
+  std::vector<Eigen::Vector3d> probes;
+  for (double a = -1.6; a <= -0.95; a += 0.05)
+    for (double gap : {0.15, 0.2, 0.3})
+      probes.emplace_back(2.0 + (0.3 + gap) * std::cos(a), (0.3 + gap) * std::sin(a), 1.0);
+  double worst_over[2] = {-1e9, -1e9};
+  for (int shadow = 0; shadow < 2; ++shadow) {
+    LocalMapper::Config cfg = smallConfig();
+    cfg.unknown_near_obstacle_m = shadow ? 0.3 : 0.0;
+    LocalMapper mapper(cfg);
+    std::string err;
+    ASSERT_TRUE(mapper.integrate(cloudOf(pts, o, 1.0), &err)) << err;
+    std::vector<float> esdf(mapper.numVoxels());
+    ASSERT_TRUE(mapper.computeEsdf(esdf.data(), esdf.size()));
+    EsdfView view(esdf.data(), mapper.size(), mapper.origin(), mapper.resolution());
+    // WHEN the ESDF is read there
+    for (const Eigen::Vector3d& p : probes) {
+      double d = 0.0;
+      ASSERT_TRUE(view.distance(p, &d));
+      worst_over[shadow] = std::max(worst_over[shadow], d - world.sd(p));
+    }
+  }
+  // THEN taking the unknown space as free overestimates the clearance there by well over the
+  // 0.1 m safety margin, and with the shadow by less than a quarter voxel (interpolation)
+  std::printf("far side: worst overestimate %.3f m (unknown free) vs %.3f m (shadow 0.3 m)\n",
+              worst_over[0], worst_over[1]);
+  EXPECT_GT(worst_over[0], 0.15);
+  EXPECT_LT(worst_over[1], 0.025);
 }
 
 TEST(LocalMapper, GivenManyCloudsWhenStampsWrapThenEveryCloudStillUpdatesTheMap) {

@@ -94,6 +94,32 @@ TEST(PlannerEmergencyBrake, StartInsideTheMarginCanStillFlyAway) {
   EXPECT_GT(r.trajectory.evaluate(r.trajectory.endTime(), 0)->x(), 10.5);
 }
 
+TEST(PlannerEmergencyBrake, StartInsideTheRadiusCanStillFlyAwayButNotCloser) {
+  // GIVEN a vehicle at rest 0.15 m from a tree behind it, inside the 0.2 m radius (the perception
+  // ESDF reads so beside unknown space it takes as occupied)
+  const AnalyticForestField behind({Tree{10.0 - 0.15 - 0.25, 0.0, 0.25, 4.0}});
+  Planner planner{PlannerConfig{}};
+  PlannerInput in;
+  in.start.state.position_W = {10.0, 0.0, 1.5};
+  in.command = {1.0, 0.0, 0.0};
+  in.field = &behind;
+  // WHEN commanded away from it
+  const PlanResult away = planner.plan(in);
+  // THEN a real trajectory leads away and never gets closer than the start (the old rule needed
+  // the radius at the start, so every candidate failed and the vehicle hovered there for good)
+  ASSERT_TRUE(away.has_trajectory);
+  EXPECT_NE(away.status.fallback, Fallback::kBrake);
+  EXPECT_GE(minDistanceAlong(away.trajectory, behind), 0.15 - 0.01);
+  EXPECT_GT(away.trajectory.evaluate(away.trajectory.endTime(), 0)->x(), 10.5);
+  // AND commanded towards a tree 0.15 m ahead, nothing but a brake is published
+  const AnalyticForestField ahead({Tree{10.0 + 0.15 + 0.25, 0.0, 0.25, 4.0}});
+  in.field = &ahead;
+  const PlanResult towards = planner.plan(in);
+  ASSERT_TRUE(towards.has_trajectory);
+  EXPECT_EQ(towards.status.fallback, Fallback::kBrake);
+  EXPECT_LT(towards.trajectory.evaluate(towards.trajectory.endTime(), 0)->x(), 10.0 + 0.02);
+}
+
 TEST(PlannerEmergencyBrake, TrajectoryInvalidatedByANewlySeenTreeIsReplacedByABrake) {
   // GIVEN a trajectory planned at 1.5 m/s through empty space
   const AnalyticForestField empty(std::vector<Tree>{});

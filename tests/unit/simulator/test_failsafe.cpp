@@ -130,6 +130,53 @@ TEST(SimFailSafe, FutureTrajectoryTakesOverAtItsStartTimeOnly) {
   EXPECT_NEAR(sim.state().position_W.z(), start.z() + 0.5, 0.02);
 }
 
+double yawOfState(const Simulator& sim) {
+  const Eigen::Matrix3d R = sim.state().attitude_WB.toRotationMatrix();
+  return std::atan2(R(1, 0), R(0, 0));
+}
+
+TEST(SimHoverYaw, HoveringVehicleTurnsOnTheSpotAtTheOperatorsYawRate) {
+  // GIVEN a vehicle hovering (no plan) and an operator turning at 0.5 rad/s
+  Simulator sim(SimulatorConfig{}, ForestWorld{});
+  const Eigen::Vector3d start = sim.state().position_W;
+  ASSERT_NEAR(yawOfState(sim), 0.0, 1e-9);
+  sim.setOperatorYawRate(0.5);
+  // WHEN 2 s pass
+  ASSERT_TRUE(sim.advance(2.0));
+  // THEN the commanded yaw turned by exactly rate * time, the vehicle follows it within its yaw
+  // lag, and it has not moved
+  EXPECT_NEAR(sim.lastControl().yaw_desired_rad, 1.0, 1e-9);
+  EXPECT_NEAR(yawOfState(sim), 1.0, 0.1);
+  EXPECT_LT((sim.state().position_W - start).norm(), 1e-3);
+  // WHEN the operator lets go (0, or a non-finite command) THEN the yaw is held where it is
+  sim.setOperatorYawRate(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(sim.operatorYawRate(), 0.0);
+  ASSERT_TRUE(sim.advance(2.0));
+  EXPECT_NEAR(sim.lastControl().yaw_desired_rad, 1.0, 1e-9);
+  EXPECT_NEAR(yawOfState(sim), 1.0, 0.02);
+}
+
+TEST(SimHoverYaw, MovingVehicleYawsAlongItsVelocityWhateverTheOperatorTurns) {
+  // GIVEN a vehicle cruising along +x and an operator turning at 0.5 rad/s
+  SimulatorConfig config;
+  Simulator sim(config, ForestWorld{});
+  ASSERT_TRUE(sim.setTrajectory(straightLine(0.0, config.start_position_W.x(), 16)));
+  sim.setOperatorYawRate(0.5);
+  // WHEN it flies at speed THEN the yaw follows the velocity (0), not the operator's rate
+  ASSERT_TRUE(sim.advance(3.0));
+  EXPECT_NEAR(sim.lastControl().yaw_desired_rad, 0.0, 1e-9);
+  EXPECT_NEAR(yawOfState(sim), 0.0, 0.02);
+}
+
+TEST(SimHoverYaw, SwitchedOffTheHoveringYawIsHeld) {
+  SimulatorConfig config;
+  config.controller.hover_yaw_follows_operator = false;
+  Simulator sim(config, ForestWorld{});
+  sim.setOperatorYawRate(0.5);
+  ASSERT_TRUE(sim.advance(2.0));
+  EXPECT_EQ(sim.lastControl().yaw_desired_rad, 0.0);
+}
+
 TEST(SimFailSafe, NonFiniteStateIsAReportedErrorNotACrash) {
   // GIVEN a vehicle whose world-frame position becomes NaN through a NaN start pose
   SimulatorConfig config;

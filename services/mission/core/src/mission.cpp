@@ -134,6 +134,7 @@ MissionResult runBatchMission(const MissionSetup& setup, const MissionConfigs& c
       if (out.has_trajectory) {
         sim.setTrajectory(out.trajectory, &error);
       }
+      sim.setOperatorYawRate(command.yaw_rate_radps);  // as the sim service takes it off the status
       if (setup.keep_timeline) {
         TimelineRow row;
         row.t_s = truth.time_s;

@@ -55,6 +55,9 @@ void validateConfig(const LocalMapper::Config& c) {
   if (c.unknown_as != "free" && c.unknown_as != "occupied") {
     fail("unknown_as", "must be free or occupied");
   }
+  if (!(c.unknown_near_obstacle_m >= 0.0 && c.unknown_near_obstacle_m <= 2.0)) {
+    fail("unknown_near_obstacle_m", "must lie in [0, 2] m");
+  }
   if (c.non_finite_points != "reject" && c.non_finite_points != "skip") {
     fail("non_finite_points", "must be reject or skip");
   }
@@ -97,6 +100,21 @@ LocalMapper::LocalMapper(const Config& config) : config_(config), global_(config
   ray_end_g_.assign(static_cast<std::size_t>(config_.max_points), Eigen::Vector3f::Zero());
   ray_flags_.assign(static_cast<std::size_t>(config_.max_points), 0u);
   edt_.resize(size_);
+  if (!unknown_occupied_ && config_.unknown_near_obstacle_m > 0.0) {
+    // Ball of radius r voxels as x spans: for each (dy, dz) with dy^2 + dz^2 <= r^2 the dx with
+    // dx^2 <= r^2 - dy^2 - dz^2.
+    const double r = config_.unknown_near_obstacle_m / config_.resolution_m;
+    const int reach = static_cast<int>(std::floor(r + 1e-9));
+    for (int dz = -reach; dz <= reach; ++dz) {
+      for (int dy = -reach; dy <= reach; ++dy) {
+        const double left = r * r + 1e-9 - dy * dy - dz * dz;
+        if (left < 0.0) {
+          continue;
+        }
+        near_spans_.push_back(NearSpan{dy, dz, static_cast<int>(std::floor(std::sqrt(left)))});
+      }
+    }
+  }
 
   offset_ = Eigen::Vector3i(-size_.x() / 2, -size_.y() / 2,
                             static_cast<int>(std::lround(config_.z_min_m / config_.resolution_m)));
@@ -499,10 +517,65 @@ bool LocalMapper::computeEsdf(float* out_m, std::size_t capacity) {
     return false;
   }
   // occupied_ is kept up to date by integrate() and recenter() (no 0.5 M-voxel conversion here).
-  edt_.compute(occupied_.data(), config_.resolution_m, static_cast<float>(config_.max_distance_m),
-               config_.ground_as_obstacle ? layer_bound_m_.data() : nullptr, out_m);
+  const std::uint8_t* occupied = occupied_.data();
+  if (!near_spans_.empty()) {
+    stats_.shadow_voxels_last = markUnknownNearObstacles();
+    occupied = scratch_occ_.data();
+  }
+  // With the shadow the obstacles are several voxels thick; their inside (the signed part) would
+  // cost ~3.5 ms more per dense-forest ESDF for voxels no plan may enter, so they read 0.
+  edt_.compute(occupied, config_.resolution_m, static_cast<float>(config_.max_distance_m),
+               config_.ground_as_obstacle ? layer_bound_m_.data() : nullptr, out_m,
+               near_spans_.empty());
   ++stats_.esdf_computations;
   return true;
+}
+
+std::uint64_t LocalMapper::markUnknownNearObstacles() {
+  // scratch_occ_ is free between recenter() calls (recenter rewrites all of it before the swap).
+  // The ball is a set of x spans, one per (dy, dz); a run of occupied voxels along x marks each
+  // span widened by the run, so the work is per run and per span, not per voxel and offset.
+  std::copy(occupied_.begin(), occupied_.end(), scratch_occ_.begin());
+  const int sx = size_.x();
+  const int sy = size_.y();
+  const int sz = size_.z();
+  const float* log_odds = log_odds_.data();
+  std::uint8_t* out = scratch_occ_.data();
+  for (int z = 0; z < sz; ++z) {
+    for (int y = 0; y < sy; ++y) {
+      const std::uint8_t* row = occupied_.data() + index(0, y, z);
+      for (int x = 0; x < sx; ++x) {
+        if (row[x] == 0u) {
+          continue;
+        }
+        const int x0 = x;
+        while (x + 1 < sx && row[x + 1] != 0u) {
+          ++x;
+        }
+        for (const NearSpan& span : near_spans_) {
+          const int ny = y + span.dy;
+          const int nz = z + span.dz;
+          if (ny < 0 || nz < 0 || ny >= sy || nz >= sz) {
+            continue;
+          }
+          const int lo = std::max(0, x0 - span.half_width);
+          const int hi = std::min(sx - 1, x + span.half_width);
+          const std::size_t base = index(0, ny, nz);
+          const float* l = log_odds + base;
+          std::uint8_t* o = out + base;
+          for (int k = lo; k <= hi; ++k) {
+            o[k] |= static_cast<std::uint8_t>(l[k] == kUnknown);
+          }
+        }
+      }
+    }
+  }
+  std::uint64_t added = 0;
+  const std::uint8_t* before = occupied_.data();
+  for (std::size_t i = 0; i < n_; ++i) {
+    added += out[i] != before[i];
+  }
+  return added;
 }
 
 void LocalMapper::occupiedVoxels(std::vector<Eigen::Vector3f>* out) const {

@@ -31,6 +31,7 @@ PerceptionConfig loadPerceptionConfig(const YAML::Node& root) {
   l.read("log_odds_max", &m.log_odds_max, 0.0, 20.0);
   l.read("occupied_threshold_log_odds", &m.occupied_threshold_log_odds, -20.0, 20.0);
   l.readChoice("unknown_as", &m.unknown_as, {"free", "occupied"});
+  l.read("unknown_near_obstacle_m", &m.unknown_near_obstacle_m, 0.0, 2.0);
   l.read("ground_as_obstacle", &m.ground_as_obstacle);
   l.read("ground_z_m", &m.ground_z_m, -100.0, 100.0);
   l.read("ground_hit_tolerance_m", &m.ground_hit_tolerance_m, 0.0, 1.0);

@@ -393,7 +393,7 @@ void SignedEdt::passStridedInside() {
 }
 
 void SignedEdt::compute(const std::uint8_t* occupied, double resolution_m, float max_distance_m,
-                        const float* layer_bound_m, float* out_m) {
+                        const float* layer_bound_m, float* out_m, bool signed_inside) {
   const int sx = size_.x();
   const int sy = size_.y();
   const int sz = size_.z();
@@ -420,7 +420,7 @@ void SignedEdt::compute(const std::uint8_t* occupied, double resolution_m, float
 
   // Inside transform (distance to the nearest free voxel), only if some occupied voxel has no
   // free face neighbour; then only over the x rows and y lines holding an occupied voxel.
-  inside_ran_ = hasInteriorVoxel(occupied);
+  inside_ran_ = signed_inside && hasInteriorVoxel(occupied);
   in_sq_valid_ = inside_ran_;
   if (inside_ran_) {
     for (int z = 0; z < sz; ++z) {

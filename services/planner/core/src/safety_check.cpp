@@ -67,7 +67,11 @@ SafetyViolation SafetyChecker::checkSample(const DistanceField& field, const Eig
   if (!field.distance(p_W, &distance_m)) {
     return SafetyViolation::kOutsideMap;
   }
-  const double required_m = is_start ? config_.vehicle_radius_m : requiredClearanceAfterStart();
+  // The start is where the vehicle already is: it passes at its own distance even below the
+  // radius (a conservative field, e.g. unknown space near a trunk taken as occupied, can put it
+  // there), so that moves away from the obstacle stay possible instead of hovering forever.
+  const double required_m = is_start ? std::min(config_.vehicle_radius_m, start_distance_m_)
+                                     : requiredClearanceAfterStart();
   if (!(distance_m >= required_m)) {  // also rejects NaN
     return SafetyViolation::kClearance;
   }
@@ -75,7 +79,7 @@ SafetyViolation SafetyChecker::checkSample(const DistanceField& field, const Eig
 }
 
 double SafetyChecker::requiredClearanceAfterStart() const {
-  return std::max(config_.vehicle_radius_m, std::min(requiredClearance(), start_distance_m_));
+  return std::min(requiredClearance(), start_distance_m_);
 }
 
 double SafetyChecker::minDistance(const DistanceField& field, const PieceCoeffs& coeffs_W,

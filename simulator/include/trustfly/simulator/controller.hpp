@@ -20,7 +20,10 @@ struct ControllerConfig {
   double rate_gain_per_s{32.0};          // k_Omega / J (roll, pitch)
   double yaw_gain_per_s2{36.0};          // k_R / J (yaw): small, the yaw torque authority is small
   double yaw_rate_gain_per_s{12.0};      // k_Omega / J (yaw)
-  double yaw_follow_min_speed_mps{0.3};  // below this horizontal speed the yaw is held
+  double yaw_follow_min_speed_mps{0.3};  // below this horizontal speed the yaw is held...
+  // ...and turns at the operator's yaw-rate command (ControlReference::hover_yaw_rate_radps):
+  // a hovering vehicle facing a trunk can turn on the spot to look for a way round it.
+  bool hover_yaw_follows_operator{true};
   double max_tilt_rad{0.9};              // the commanded thrust direction is limited to this tilt
   bool drag_feedforward{true};           // add linear_drag_nspm * v_ref to the force
 };
@@ -28,6 +31,10 @@ struct ControllerConfig {
 // The reference the controller tracks at one instant.
 struct ControlReference {
   FlatOutput flat;  // position..snap, world frame
+  // The operator's yaw-rate command [rad/s], followed while the reference is slow (see
+  // ControllerConfig::hover_yaw_follows_operator), integrated over dt_s per compute().
+  double hover_yaw_rate_radps{0.0};
+  double dt_s{0.0};
 };
 
 struct ControlOutput {

@@ -13,6 +13,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -83,6 +84,10 @@ class Simulator {
   const SimulatorConfig& config() const { return config_; }
   FollowerMode followerMode() const { return follower_.mode(); }
   const FlatOutput& lastReference() const { return last_reference_; }
+  // The operator's yaw-rate command [rad/s] (the latest one the planner used): the yaw follows it
+  // while the reference is slow (ControllerConfig::hover_yaw_follows_operator). Non-finite -> 0.
+  void setOperatorYawRate(double radps) { operator_yaw_rate_radps_ = std::isfinite(radps) ? radps : 0.0; }
+  double operatorYawRate() const { return operator_yaw_rate_radps_; }
   const ControlOutput& lastControl() const { return last_control_; }
   std::uint64_t saturatedSteps() const { return saturated_steps_; }
   bool ok() const { return error_.empty(); }
@@ -101,6 +106,7 @@ class Simulator {
   CollisionChecker collision_;
   std::uint64_t steps_{0};
   FlatOutput last_reference_;
+  double operator_yaw_rate_radps_{0.0};
   ControlOutput last_control_;
   Eigen::Vector3d acceleration_W_{Eigen::Vector3d::Zero()};
   std::vector<CollisionEvent> events_;

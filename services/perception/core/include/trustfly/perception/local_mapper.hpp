@@ -57,6 +57,7 @@ struct MapperStats {
   std::uint64_t voxel_visits{0};
   std::uint64_t window_shifts{0};
   std::uint64_t esdf_computations{0};
+  std::uint64_t shadow_voxels_last{0};  // unknown voxels taken as occupied by the last ESDF
   std::uint64_t octomap_writes{0};
   double last_stamp_s{-1e300};
 };
@@ -98,6 +99,12 @@ class LocalMapper {
     double occupied_threshold_log_odds{0.0};
     // Unknown (never observed) voxels in the ESDF: "free" or "occupied".
     std::string unknown_as{"free"};
+    // With unknown_as "free": unknown voxels within this distance [m] of an occupied voxel count
+    // as occupied in the ESDF (not in the map). An obstacle seen from one side goes on behind
+    // what the sensor saw: a trunk's far side, or its lower part while the vehicle descends past
+    // it, is unknown, and taking it as free let the vehicle graze trunks it flew around (the
+    // forward camera sees 90 degrees; a trunk beside the vehicle is out of view). 0 = off.
+    double unknown_near_obstacle_m{0.3};
     // Ground plane as an analytic obstacle.
     bool ground_as_obstacle{true};
     double ground_z_m{0.0};
@@ -162,6 +169,9 @@ class LocalMapper {
   // Global-map commit of voxel i (window index) if its state changed; returns writes done.
   int commitVoxel(std::size_t i);
   void syncGlobal(int max_writes, int max_voxels);
+  // scratch_occ_ = occupied_ plus the unknown voxels within unknown_near_obstacle_m of an
+  // occupied one; returns how many were added.
+  std::uint64_t markUnknownNearObstacles();
   Eigen::Vector3d voxelCenter(std::size_t i) const;
 
   Config config_;
@@ -186,6 +196,14 @@ class LocalMapper {
   std::vector<std::uint8_t> occupied_;  // occupancy for the ESDF (unknown_as applied), live
   std::vector<std::uint8_t> scratch_occ_;
   std::vector<float> layer_bound_m_;
+  // Ball of radius unknown_near_obstacle_m in voxels as x spans [-half_width, half_width] of
+  // the rows (dy, dz); empty when off.
+  struct NearSpan {
+    int dy;
+    int dz;
+    int half_width;
+  };
+  std::vector<NearSpan> near_spans_;
   std::vector<Eigen::Vector3f> ray_end_g_;  // per point: ray start in grid units
   std::vector<std::uint8_t> ray_flags_;     // per point: 1 cast (hit), 2 cast (no hit), 0 skip
   std::uint32_t frame_{0};

@@ -36,12 +36,14 @@ class SignedEdt {
   // the centre-to-centre distance in voxels (see the convention above); clamped to
   // [-max_distance_m, max_distance_m] (also the value when no voxel of the other kind exists). If
   // layer_bound_m is not null, out_m = min(out_m, layer_bound_m[z]) per z layer (analytic ground
-  // plane, see LocalMapper).
+  // plane, see LocalMapper). signed_inside false: occupied voxels read 0 instead (no inside
+  // transform; the outside values are the same).
   void compute(const std::uint8_t* occupied, double resolution_m, float max_distance_m,
-               const float* layer_bound_m, float* out_m);
+               const float* layer_bound_m, float* out_m, bool signed_inside = true);
 
   // Squared distances in voxel units from the last compute() (for tests): to the nearest occupied
-  // voxel and to the nearest free voxel; kInfinity when none exists.
+  // voxel and (after a compute() with signed_inside) to the nearest free voxel; kInfinity when
+  // none exists.
   const std::vector<float>& squaredDistanceToOccupied() const { return out_sq_; }
   const std::vector<float>& squaredDistanceToFree() const;
   // Whether the last compute() needed the inside transform (an occupied voxel without a free

@@ -44,11 +44,13 @@ class SafetyChecker {
   void setLocalMapCenter(const Eigen::Vector3d& center_W) { center_W_ = center_W; }
 
   // ESDF distance [m] at the planning start, set once per cycle. A start already inside the
-  // margin (radius <= d_start < radius + margin) would otherwise fail every candidate at its
-  // second sample, leaving the vehicle parked against a tree: later samples then need
-  // max(radius, min(radius + margin, d_start)), i.e. a plan may not get closer than where it
-  // starts (escape and tangential moves pass; approaching does not). +inf (the default): the
-  // full radius + margin everywhere.
+  // margin (d_start < radius + margin) would otherwise fail every candidate at its second sample,
+  // leaving the vehicle parked against a tree: later samples then need
+  // min(radius + margin, d_start), i.e. a plan may not get closer than where it starts (escape
+  // and tangential moves pass; approaching does not). That holds below the radius too: the
+  // perception ESDF takes unknown space next to an obstacle as occupied, so a start can read
+  // less than the radius with the real obstacle further away, and a vehicle parked there must
+  // still be able to fly away. +inf (the default): the full radius + margin everywhere.
   void setStartDistance(double distance_m) { start_distance_m_ = distance_m; }
   double requiredClearanceAfterStart() const;
 
@@ -58,9 +60,9 @@ class SafetyChecker {
                      double duration_s) const;
 
   // One sample: position..jerk, world frame. Never throws. `is_start` marks the planning start
-  // state, which is where the vehicle already is: it only needs clearance >= the radius (the
-  // margin covers the gap between samples, and the start generally lies between two samples of
-  // the previous plan). Every later sample needs radius + margin.
+  // state, which is where the vehicle already is: it only needs clearance >= min(radius,
+  // d_start) (the margin covers the gap between samples, and the start generally lies between two
+  // samples of the previous plan). Every later sample needs requiredClearanceAfterStart().
   SafetyViolation checkSample(const DistanceField& field, const Eigen::Vector3d& p_W,
                               const Eigen::Vector3d& v_W, const Eigen::Vector3d& a_W,
                               const Eigen::Vector3d& j_W, bool is_start = false) const;
