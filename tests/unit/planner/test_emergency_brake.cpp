@@ -120,6 +120,39 @@ TEST(PlannerEmergencyBrake, StartInsideTheRadiusCanStillFlyAwayButNotCloser) {
   EXPECT_LT(towards.trajectory.evaluate(towards.trajectory.endTime(), 0)->x(), 10.0 + 0.02);
 }
 
+// Lowest altitude along a trajectory, sampled every 5 ms.
+double minAltitudeAlong(const Trajectory& traj) {
+  double lowest = 1e9;
+  for (double t = traj.startTime(); t <= traj.endTime() + 1e-9; t += 0.005) {
+    lowest = std::min(lowest, traj.evaluate(t, 0)->z());
+  }
+  return lowest;
+}
+
+TEST(PlannerEmergencyBrake, StartBelowTheAltitudeBandCanClimbBackButNotSinkFurther) {
+  // GIVEN a vehicle at rest at 0.25 m, below the 0.3 m floor (where an emergency brake, which
+  // is not altitude-checked, can leave it), in open space
+  const AnalyticForestField open(std::vector<Tree>{});
+  Planner planner{PlannerConfig{}};
+  PlannerInput in;
+  in.start.state.position_W = {10.0, 0.0, 0.25};
+  in.field = &open;
+  // WHEN commanded forward and up
+  in.command = {1.0, 0.0, 0.5};
+  const PlanResult up = planner.plan(in);
+  // THEN a real trajectory climbs back and never sinks below the start (before, every candidate
+  // failed at its start sample and the vehicle stayed there)
+  ASSERT_TRUE(up.has_trajectory);
+  EXPECT_NE(up.status.fallback, Fallback::kBrake);
+  EXPECT_GE(minAltitudeAlong(up.trajectory), 0.25 - 1e-6);
+  EXPECT_GT(up.trajectory.evaluate(up.trajectory.endTime(), 0)->z(), 0.3);
+  // AND commanded forward and down, whatever is published does not go below the start
+  in.command = {1.0, 0.0, -0.5};
+  const PlanResult down = planner.plan(in);
+  ASSERT_TRUE(down.has_trajectory);
+  EXPECT_GE(minAltitudeAlong(down.trajectory), 0.25 - 1e-6);
+}
+
 TEST(PlannerEmergencyBrake, TrajectoryInvalidatedByANewlySeenTreeIsReplacedByABrake) {
   // GIVEN a trajectory planned at 1.5 m/s through empty space
   const AnalyticForestField empty(std::vector<Tree>{});

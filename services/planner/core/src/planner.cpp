@@ -432,6 +432,7 @@ PlanResult Planner::plan(const PlannerInput& input) {
     start_distance_m = std::numeric_limits<double>::infinity();  // the start check rejects it
   }
   checker_.setStartDistance(start_distance_m);
+  checker_.setStartAltitude(start.state.position_W.z());
   tree_.build(start.state, start.yaw_rad, command, human_direction, field, checker_);
   // A min-jerk (MINCO) plan has snap jumps at its joints; matching a large start snap in every
   // degree-8 primitive (eq. 21) can push all of them over the jerk limit. The tracker uses

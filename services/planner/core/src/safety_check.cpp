@@ -49,7 +49,10 @@ SafetyViolation SafetyChecker::checkSample(const DistanceField& field, const Eig
     return SafetyViolation::kNonFinite;
   }
   // Cheapest tests first: altitude, map range, dynamics, then the field query.
-  if (p_W.z() < config_.min_altitude_m || p_W.z() > config_.max_altitude_m) {
+  // A start outside the altitude band (a brake that dipped below it) may fly back into it but
+  // not further out: the bounds widen to the start's altitude.
+  if (p_W.z() < std::min(config_.min_altitude_m, start_z_m_) ||
+      p_W.z() > std::max(config_.max_altitude_m, start_z_m_)) {
     return SafetyViolation::kAltitude;
   }
   const double half = config_.local_map_half_extent_xy_m;

@@ -52,6 +52,11 @@ class SafetyChecker {
   // less than the radius with the real obstacle further away, and a vehicle parked there must
   // still be able to fly away. +inf (the default): the full radius + margin everywhere.
   void setStartDistance(double distance_m) { start_distance_m_ = distance_m; }
+  // Altitude [m] of the planning start, set once per cycle: a start outside [min_altitude_m,
+  // max_altitude_m] widens the band to it, so a vehicle that a brake left below the band can
+  // climb back instead of every candidate failing at its start (it then sat on the ground).
+  // NaN (the default): the band as configured.
+  void setStartAltitude(double z_m) { start_z_m_ = z_m; }
   double requiredClearanceAfterStart() const;
 
   // Smallest ESDF distance [m] over the samples of a piece (every check_dt_s and its end);
@@ -79,6 +84,7 @@ class SafetyChecker {
  private:
   SafetyConfig config_;
   double start_distance_m_{std::numeric_limits<double>::infinity()};
+  double start_z_m_{std::numeric_limits<double>::quiet_NaN()};
   Eigen::Vector3d center_W_{Eigen::Vector3d::Zero()};
 };
 
