@@ -36,6 +36,11 @@ int main(int argc, char** argv) {
               [&](const std::string& v) {
                 options.wait_timeout_s = service::parseNumber(v, 1e-3, 3600.0);
               });
+  flags.value("--operator-timeout-s", "S",
+              "realtime: an operator input older than this counts as a centred stick (0, 60]",
+              [&](const std::string& v) {
+                options.operator_timeout_s = service::parseNumber(v, 1e-3, 60.0);
+              });
   if (const auto rc = flags.parse(argc, argv)) return *rc;
 
   trustfly::mission::MissionConfigs configs;

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -200,6 +201,7 @@ std::string PlannerNode::summary() const {
     << " stale_esdf=" << c.stale_esdf << " no_trajectory=" << c.no_trajectory
     << " state_malformed=" << c.state_malformed << " state_skipped=" << c.state_skipped
     << " operator_rejected=" << c.operator_rejected << " operator_missing=" << c.operator_missing
+    << " operator_stale=" << c.operator_stale
     << " trust_malformed=" << c.trust_malformed << " trust_missing=" << c.trust_missing
     << " esdf_malformed=" << c.esdf_malformed << " esdf_missing=" << c.esdf_missing
     << " esdf_dropped=" << c.esdf_dropped << " esdf_reused=" << c.esdf_reused
@@ -310,6 +312,14 @@ PlannerNode::CommandUsed PlannerNode::selectCommand(std::uint64_t n) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!inputs_.empty()) {
       m = inputs_.rbegin()->second;  // newest by sequence
+      inputs_.erase(inputs_.begin(), std::prev(inputs_.end()));
+      const double age_s = (static_cast<double>(n) - static_cast<double>(m->sequence_number())) *
+                           configs_.loop.state_period_s;
+      if (age_s > options_.operator_timeout_s) {
+        m.reset();  // the operator answered no state for a while: centred stick, not its last
+        std::lock_guard<std::mutex> c(counters_mutex_);
+        ++counters_.operator_stale;
+      }
     }
   }
   if (!m) {

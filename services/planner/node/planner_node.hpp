@@ -31,6 +31,9 @@ namespace trustfly::planner_node {
 struct PlannerNodeOptions {
   bool lockstep{false};              // wait for the inputs of tick n by sequence number
   double wait_timeout_s{10.0};       // per input, lockstep only (docs/loop.md: 10 s)
+  // Realtime: an OperatorInput answering a state older than this (sim time) counts as missing,
+  // i.e. the stick centred: a dead or cut-off operator's last command is not flown on.
+  double operator_timeout_s{0.5};
   int candidate_every_cycles{4};     // /trustfly/candidate_paths at most every Nth cycle
   int max_candidate_paths{30};       // line strips per candidate MarkerArray
   double path_sample_dt_s{0.1};      // /trustfly/planned_path spacing along the trajectory
@@ -48,6 +51,7 @@ struct PlannerNodeCounters {
   std::uint64_t state_skipped{0};         // cycle states dropped (realtime backlog, overflow)
   std::uint64_t operator_rejected{0};     // non-finite / out-of-range OperatorInput
   std::uint64_t operator_missing{0};      // no OperatorInput(n) (lockstep) / none yet
+  std::uint64_t operator_stale{0};        // realtime: newest input older than operator_timeout_s
   std::uint64_t trust_malformed{0};       // non-finite / inconsistent TrustState
   std::uint64_t trust_missing{0};         // no TrustState(n) (lockstep) / none yet
   std::uint64_t esdf_malformed{0};        // LocalEsdf with bad dimensions, origin, resolution

@@ -443,5 +443,40 @@ TEST_F(PlannerDds, RealtimeUsesNewestInputsAndRefusesAnOldEsdfByStamp) {
   EXPECT_NE(planner.output().find("cycles=2 "), std::string::npos) << planner.output();
 }
 
+TEST_F(PlannerDds, RealtimeTakesAStaleOperatorInputAsACentredStick) {
+  // GIVEN trustfly-planner in realtime mode and an operator whose last input answered state 0
+  PlannerProcess planner(0.0);
+  ASSERT_TRUE(planner.spawned());
+  ASSERT_TRUE(matched(20.0)) << "planner endpoints did not match; stdout:\n" << planner.output();
+  sendInput(0, 1.5, 7);
+  sendTrust(100);
+  for (int i = 0; i < 4; ++i) {  // see repeatEsdfUntilStatus
+    sendEsdf(100);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  // WHEN VehicleState(100) (t = 1 s) arrives, the input being 1 s old (> 0.5 s: the operator died
+  // or its link is cut)
+  sendState(100);
+  // THEN the cycle plans with a centred stick, not the old 1.5 m/s
+  const auto s100 = status(100, 10.0);
+  ASSERT_TRUE(s100) << planner.output();
+  EXPECT_EQ(s100->command_forward_velocity_mps(), 0.0);
+  // WHEN the operator answers again
+  sendInput(100, 1.0, 8);
+  sendTrust(105);
+  for (int i = 0; i < 3; ++i) {
+    sendEsdf(105);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  sendState(105);
+  // THEN its command is flown
+  const auto s105 = status(105, 10.0);
+  ASSERT_TRUE(s105) << planner.output();
+  EXPECT_DOUBLE_EQ(s105->command_forward_velocity_mps(), 1.0);
+  EXPECT_EQ(s105->input_count(), 8u);
+  EXPECT_EQ(planner.interrupt(10.0), 0);
+  EXPECT_NE(planner.output().find("operator_stale=1 "), std::string::npos) << planner.output();
+}
+
 }  // namespace
 }  // namespace trustfly::dds
