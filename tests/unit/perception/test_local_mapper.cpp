@@ -58,6 +58,17 @@ PointCloudInput cloudOf(const std::vector<float>& pts, const Eigen::Vector3d& or
   return c;
 }
 
+// `steps` scans of `world` from poses stepping diagonally, the window recentred on each first.
+void scanWhileScrolling(const World& world, int steps, LocalMapper* mapper) {
+  std::string err;
+  for (int k = 0; k < steps; ++k) {
+    const Eigen::Vector3d o(0.37 * k, 0.11 * k - 0.3, 1.5);
+    mapper->recenter(o);
+    const auto pts = scan(world, o, 180, 60, 10.0);
+    ASSERT_TRUE(mapper->integrate(cloudOf(pts, o, 0.1 * k), &err)) << err;
+  }
+}
+
 // Points on the plane x = x_wall, |y| <= 0.6, z in [0.9, 2.1], seen from (0, 0, 1.5).
 std::vector<float> wall(double x_wall) {
   std::vector<float> pts;
@@ -240,13 +251,7 @@ TEST(LocalMapper, GivenScrollsAndCloudsWhenEsdfComputedThenItIsTheEdtOfTheVoxelS
     cfg.unknown_as = policy;
     cfg.unknown_near_obstacle_m = 0.0;  // the plain policy (the next test covers the shadow)
     LocalMapper mapper(cfg);
-    std::string err;
-    for (int k = 0; k < 6; ++k) {
-      const Eigen::Vector3d o(0.37 * k, 0.11 * k - 0.3, 1.5);
-      mapper.recenter(o);
-      const auto pts = scan(world, o, 180, 60, 10.0);
-      ASSERT_TRUE(mapper.integrate(cloudOf(pts, o, 0.1 * k), &err)) << err;
-    }
+    ASSERT_NO_FATAL_FAILURE(scanWhileScrolling(world, 6, &mapper));
     // WHEN the ESDF is computed
     std::vector<float> esdf(mapper.numVoxels());
     ASSERT_TRUE(mapper.computeEsdf(esdf.data(), esdf.size()));
@@ -280,13 +285,7 @@ TEST(LocalMapper, GivenUnknownNearObstaclesWhenEsdfComputedThenItIsTheEdtOfTheSh
   LocalMapper::Config cfg = smallConfig();
   cfg.unknown_near_obstacle_m = 0.3;
   LocalMapper mapper(cfg);
-  std::string err;
-  for (int k = 0; k < 4; ++k) {
-    const Eigen::Vector3d o(0.37 * k, 0.11 * k - 0.3, 1.5);
-    mapper.recenter(o);
-    const auto pts = scan(world, o, 180, 60, 10.0);
-    ASSERT_TRUE(mapper.integrate(cloudOf(pts, o, 0.1 * k), &err)) << err;
-  }
+  ASSERT_NO_FATAL_FAILURE(scanWhileScrolling(world, 4, &mapper));
   // WHEN the ESDF is computed
   std::vector<float> esdf(mapper.numVoxels());
   ASSERT_TRUE(mapper.computeEsdf(esdf.data(), esdf.size()));
