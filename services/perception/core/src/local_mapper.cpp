@@ -112,8 +112,10 @@ LocalMapper::LocalMapper(const Config& config) : config_(config), global_(config
           continue;
         }
         near_spans_.push_back(NearSpan{dy, dz, static_cast<int>(std::floor(std::sqrt(left)))});
+        near_max_half_width_ = std::max(near_max_half_width_, near_spans_.back().half_width);
       }
     }
+    near_dilated_.assign(static_cast<std::size_t>(near_max_half_width_ + 1) * size_.x(), 0u);
   }
 
   offset_ = Eigen::Vector3i(-size_.x() / 2, -size_.y() / 2,
@@ -533,47 +535,62 @@ bool LocalMapper::computeEsdf(float* out_m, std::size_t capacity) {
 
 std::uint64_t LocalMapper::markUnknownNearObstacles() {
   // scratch_occ_ is free between recenter() calls (recenter rewrites all of it before the swap).
-  // The ball is a set of x spans, one per (dy, dz); a run of occupied voxels along x marks each
-  // span widened by the run, so the work is per run and per span, not per voxel and offset.
-  std::copy(occupied_.begin(), occupied_.end(), scratch_occ_.begin());
+  // The ball is a set of x spans, one per (dy, dz). Each row holding an occupied voxel is dilated
+  // along x once per half width (w: the OR of w + 1 ... neighbours, built from w - 1), and the
+  // dilation of each span's width is ORed into the span's target row: whole-row byte loops that
+  // vectorise, in work per occupied row and span. Then the marks are kept where the voxel is
+  // unknown.
   const int sx = size_.x();
   const int sy = size_.y();
   const int sz = size_.z();
-  const float* log_odds = log_odds_.data();
-  std::uint8_t* out = scratch_occ_.data();
+  const std::size_t row_bytes = static_cast<std::size_t>(sx);
+  std::uint8_t* marks = scratch_occ_.data();
+  std::fill(scratch_occ_.begin(), scratch_occ_.end(), std::uint8_t{0});
   for (int z = 0; z < sz; ++z) {
     for (int y = 0; y < sy; ++y) {
       const std::uint8_t* row = occupied_.data() + index(0, y, z);
+      std::uint8_t any = 0;
       for (int x = 0; x < sx; ++x) {
-        if (row[x] == 0u) {
+        any |= row[x];
+      }
+      if (any == 0u) {
+        continue;
+      }
+      std::copy(row, row + sx, near_dilated_.begin());
+      for (int w = 1; w <= near_max_half_width_; ++w) {
+        const std::uint8_t* prev = near_dilated_.data() + (w - 1) * row_bytes;
+        std::uint8_t* cur = near_dilated_.data() + w * row_bytes;
+        cur[0] = prev[0] | (sx > 1 ? prev[1] : 0u);
+        for (int x = 1; x + 1 < sx; ++x) {
+          cur[x] = prev[x - 1] | prev[x] | prev[x + 1];
+        }
+        if (sx > 1) {
+          cur[sx - 1] = prev[sx - 2] | prev[sx - 1];
+        }
+      }
+      for (const NearSpan& span : near_spans_) {
+        const int ny = y + span.dy;
+        const int nz = z + span.dz;
+        if (ny < 0 || nz < 0 || ny >= sy || nz >= sz) {
           continue;
         }
-        const int x0 = x;
-        while (x + 1 < sx && row[x + 1] != 0u) {
-          ++x;
-        }
-        for (const NearSpan& span : near_spans_) {
-          const int ny = y + span.dy;
-          const int nz = z + span.dz;
-          if (ny < 0 || nz < 0 || ny >= sy || nz >= sz) {
-            continue;
-          }
-          const int lo = std::max(0, x0 - span.half_width);
-          const int hi = std::min(sx - 1, x + span.half_width);
-          const std::size_t base = index(0, ny, nz);
-          const float* l = log_odds + base;
-          std::uint8_t* o = out + base;
-          for (int k = lo; k <= hi; ++k) {
-            o[k] |= static_cast<std::uint8_t>(l[k] == kUnknown);
-          }
+        const std::uint8_t* src = near_dilated_.data() + span.half_width * row_bytes;
+        std::uint8_t* dst = marks + index(0, ny, nz);
+        for (int x = 0; x < sx; ++x) {
+          dst[x] |= src[x];
         }
       }
     }
   }
   std::uint64_t added = 0;
-  const std::uint8_t* before = occupied_.data();
-  for (std::size_t i = 0; i < n_; ++i) {
-    added += out[i] != before[i];
+  const std::uint8_t* occupied = occupied_.data();
+  const float* log_odds = log_odds_.data();
+  const std::size_t n = n_;  // a local bound: the byte stores could alias the member
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t shadow = marks[i] & static_cast<std::uint8_t>(log_odds[i] == kUnknown) &
+                                static_cast<std::uint8_t>(occupied[i] == 0u);
+    added += shadow;
+    marks[i] = occupied[i] | shadow;
   }
   return added;
 }

@@ -121,6 +121,7 @@ void SignedEdt::resize(const Eigen::Vector3i& size) {
   column_occupied_.assign(static_cast<std::size_t>(size_.x()) * size_.z(), 0u);
   block_.assign(static_cast<std::size_t>(longest), 0.0f);
   hull_.assign(static_cast<std::size_t>(longest), Parabola{0, 0, 0});
+  layer_keep_.assign(static_cast<std::size_t>(size_.z()), 0);
   inside_ran_ = true;
   in_sq_valid_ = true;
 }
@@ -207,9 +208,13 @@ void SignedEdt::passYSites() {
   const int sy = size_.y();
   const int sz = size_.z();
   const std::size_t sxy = static_cast<std::size_t>(sx) * sy;
+  // A site whose dz^2 reaches the layer's keep bound cannot bring any value of the layer below
+  // its clamp (its parabola is >= dz^2 everywhere), so it is left out; a line left without a site
+  // is infinite.
   Parabola* hull = hull_.data();
   for (int z = 0; z < sz; ++z) {
     const std::size_t layer = static_cast<std::size_t>(z) * sxy;
+    const std::int32_t keep = layer_keep_[z];
     for (std::int32_t k = 0; k < x_site_count_; ++k) {
       const std::int32_t x = x_sites_[k];
       const ColumnT* col = d + layer + x;
@@ -217,35 +222,59 @@ void SignedEdt::passYSites() {
       for (std::int32_t s = site_begin_[x]; s < site_begin_[x + 1]; ++s) {
         const std::int32_t q = sites_[s];
         const std::int32_t dz = col[static_cast<std::size_t>(q) * sx];
-        pushParabola(hull, &top, q, dz * dz);
+        if (dz * dz < keep) {  // finite: a site column holds an occupied voxel
+          pushParabola(hull, &top, q, dz * dz);
+        }
       }
-      evalHull<false>(hull, top + 1, sy, out_sq_.data() + layer + x, sx);
+      float* line = out_sq_.data() + layer + x;
+      if (top < 0) {
+        for (int q = 0; q < sy; ++q) {
+          line[static_cast<std::size_t>(q) * sx] = kInfinity;
+        }
+        continue;
+      }
+      evalHull<false>(hull, top + 1, sy, line, sx);
     }
   }
 }
 
 void SignedEdt::passXDense() {
-  // x rows (contiguous), in place: the envelope over the x that have sites (all finite after the
-  // y pass; no infinity test per entry).
+  // x rows (contiguous), in place: the envelope over the x that have sites whose value after the
+  // y pass lies below the layer's keep bound (the others, infinite ones included, cannot bring a
+  // value of the row below its clamp). A row without such a site is infinite.
   const int sx = size_.x();
-  const std::size_t rows = static_cast<std::size_t>(size_.y()) * size_.z();
+  const int sy = size_.y();
+  const std::size_t rows = static_cast<std::size_t>(sy) * size_.z();
   const std::int32_t* xs = x_sites_.data();
   const std::int32_t count = x_site_count_;
   Parabola* hull = hull_.data();
   for (std::size_t r = 0; r < rows; ++r) {
     float* row = out_sq_.data() + r * sx;
+    const float keep = static_cast<float>(layer_keep_[r / static_cast<std::size_t>(sy)]);
+    std::int32_t k = 0;
+    while (k < count && !(row[xs[k]] < keep)) {
+      ++k;
+    }
+    if (k == count) {
+      std::fill(row, row + sx, kInfinity);
+      continue;
+    }
     // pushParabola with the top two hull parabolas kept in registers: nearly every site stays on
     // the hull here, so the common push reads nothing back from the hull array.
-    std::int32_t tv = xs[0];
+    std::int32_t tv = xs[k];
     std::int32_t tg = static_cast<std::int32_t>(row[tv]);
     std::int32_t th = tg + tv * tv;
     hull[0] = Parabola{tv, th, tg};
     std::int32_t bv = 0;
     std::int32_t bh = 0;
     int top = 0;
-    for (std::int32_t k = 1; k < count; ++k) {
+    for (++k; k < count; ++k) {
       const std::int32_t q = xs[k];
-      const std::int32_t g = static_cast<std::int32_t>(row[q]);
+      const float fq = row[q];
+      if (!(fq < keep)) {
+        continue;
+      }
+      const std::int32_t g = static_cast<std::int32_t>(fq);
       const std::int32_t h = g + q * q;
       while (top > 0 && static_cast<std::int64_t>(h - bh) * (tv - bv) <=
                             static_cast<std::int64_t>(th - bh) * (q - bv)) {
@@ -398,6 +427,18 @@ void SignedEdt::compute(const std::uint8_t* occupied, double resolution_m, float
   const int sy = size_.y();
   const int sz = size_.z();
   const std::size_t sxy = static_cast<std::size_t>(sx) * sy;
+
+  // Per layer, the squared distance (voxels) from which every value is clamped: values >= keep
+  // come out as min(sqrt(keep) * res, ...) >= the clamp, so sites at or beyond it are dropped in
+  // the y and x passes (the ground bound makes this a few voxels in the low layers). 0 when the
+  // clamp is <= 0 (every value of the layer is the clamp).
+  const double max_keep = 1 << 30;
+  for (int z = 0; z < sz; ++z) {
+    const double upper = std::min<double>(max_distance_m,
+                                          layer_bound_m != nullptr ? layer_bound_m[z] : max_distance_m);
+    const double u = upper / resolution_m;
+    layer_keep_[z] = upper <= 0.0 ? 0 : static_cast<std::int32_t>(std::min(max_keep, u * u + 2.0));
+  }
 
   // Outside transform (distance to the nearest occupied voxel): z columns in small integers, y
   // lines over their sites only (the strided pass is the sparse one), x rows dense and contiguous

@@ -204,6 +204,8 @@ class LocalMapper {
     int half_width;
   };
   std::vector<NearSpan> near_spans_;
+  int near_max_half_width_{0};
+  std::vector<std::uint8_t> near_dilated_;  // one row dilated along x by 0..max half width
   std::vector<Eigen::Vector3f> ray_end_g_;  // per point: ray start in grid units
   std::vector<std::uint8_t> ray_flags_;     // per point: 1 cast (hit), 2 cast (no hit), 0 skip
   std::uint32_t frame_{0};

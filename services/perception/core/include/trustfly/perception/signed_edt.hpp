@@ -43,7 +43,9 @@ class SignedEdt {
 
   // Squared distances in voxel units from the last compute() (for tests): to the nearest occupied
   // voxel and (after a compute() with signed_inside) to the nearest free voxel; kInfinity when
-  // none exists.
+  // none exists. The distance to occupied voxels is exact where it lies below its layer's clamp
+  // (out_m clamps it); where it does not, it may read any value at or above the clamp (sites
+  // that cannot matter are skipped).
   const std::vector<float>& squaredDistanceToOccupied() const { return out_sq_; }
   const std::vector<float>& squaredDistanceToFree() const;
   // Whether the last compute() needed the inside transform (an occupied voxel without a free
@@ -95,6 +97,7 @@ class SignedEdt {
   std::vector<std::uint8_t> column_occupied_;  // per (x, z): any occupied voxel along y
   std::vector<float> block_;
   std::vector<Parabola> hull_;
+  std::vector<std::int32_t> layer_keep_;  // per z: squared distance from which values clamp
 };
 
 }  // namespace trustfly::perception
