@@ -240,5 +240,70 @@ TEST(PlannerEmergencyBrake, BrakeFromAnInheritedJerkNeverFliesBackwards) {
   EXPECT_GE(brakes, 2);
 }
 
+TEST(PlannerEmergencyBrake, VerticalBrakeRoomIsWhereTheNominalBrakeComesToRest) {
+  // GIVEN the planner's checker and states with a vertical velocity, acceleration and jerk
+  Planner planner{PlannerConfig{}};
+  const SafetyChecker& checker = planner.safetyChecker();
+  const double min_T = planner.config().brake_duration_min_s;
+  const double a_max = planner.config().safety.max_acceleration_mps2;
+  const Eigen::Vector3d states[][3] = {{{0.0, 0.0, -0.75}, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}},
+                                       {{1.2, 0.3, -0.6}, {0.5, 0.0, -1.5}, {0.0, 0.0, 8.0}},
+                                       {{2.4, 0.0, 0.7}, {0.0, 1.0, 2.0}, {3.0, 0.0, -20.0}}};
+  for (const auto& s : states) {
+    // WHEN the brake buildBrake tries first is solved from each (snap 0)
+    FlatOutput start;
+    start.position_W = {10.0, 0.0, 1.0};
+    start.velocity_W = s[0];
+    start.acceleration_W = s[1];
+    start.jerk_W = s[2];
+    const double T = std::max(min_T, 2.0 * s[0].norm() / a_max);
+    const PieceCoeffs brake = PrimitiveSolver(T).solve(start, Eigen::Vector3d::Zero());
+    // THEN the checker's rest altitude is where that brake ends
+    EXPECT_NEAR(checker.brakeRestAltitude(start.position_W, s[0], s[1], s[2]),
+                evaluatePiece(brake, T, 0).z(), 1e-9);
+  }
+}
+
+TEST(PlannerEmergencyBrake, FullDownStickLeavesRoomToBrakeAboveTheFloor) {
+  // GIVEN open space and a vehicle at 1 m sinking at 0.3 m/s, the stick forward and fully down
+  // (without the vertical brake room the plans reached states from which the brake came to rest
+  // at 0.09 m, far below the 0.3 m floor; the altitude penalty only shapes the optimised path)
+  const AnalyticForestField open(std::vector<Tree>{});
+  Planner planner{PlannerConfig{}};
+  const SafetyChecker& checker = planner.safetyChecker();
+  const double floor_m = planner.config().safety.min_altitude_m;
+  PlannerInput in;
+  in.start.state.position_W = {10.0, 0.0, 1.0};
+  in.start.state.velocity_W = {1.0, 0.0, -0.3};
+  in.command = {1.0, 0.0, -0.75};
+  in.field = &open;
+  // WHEN re-planning every 50 ms from the published trajectory for 2 s
+  Trajectory current;
+  double lowest = 1e9;
+  for (int cycle = 0; cycle < 40; ++cycle) {
+    if (cycle > 0) {
+      in.start = replanStartState(current, current.startTime() + 0.05, 0.0, FlatOutput{}, 0.0);
+      in.current = &current;
+    }
+    const PlanResult r = planner.plan(in);
+    ASSERT_TRUE(r.has_trajectory) << "cycle " << cycle;
+    EXPECT_FALSE(r.status.emergency_brake) << "cycle " << cycle;
+    // THEN from every state of every published trajectory the brake (what a failed next cycle
+    // falls back to) comes to rest above the floor, and the trajectory stays above it
+    for (double t = r.trajectory.startTime(); t <= r.trajectory.endTime(); t += 0.05) {
+      const Eigen::Vector3d p = *r.trajectory.evaluate(t, 0);
+      const double rest = checker.brakeRestAltitude(p, *r.trajectory.evaluate(t, 1),
+                                                    *r.trajectory.evaluate(t, 2),
+                                                    *r.trajectory.evaluate(t, 3));
+      ASSERT_GE(rest, floor_m - 1e-6) << "cycle " << cycle << " t " << t;
+      ASSERT_GE(p.z(), floor_m - 1e-9) << "cycle " << cycle << " t " << t;
+      lowest = std::min(lowest, p.z());
+    }
+    current = r.trajectory;
+  }
+  // AND the stick was followed down close to the floor
+  EXPECT_LT(lowest, floor_m + 0.1);
+}
+
 }  // namespace
 }  // namespace trustfly::planner

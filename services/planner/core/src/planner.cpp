@@ -88,6 +88,26 @@ int samplesIn(double duration_s, double dt_s) {
   return std::max(1, static_cast<int>(std::ceil(duration_s / dt_s - 1e-9)));
 }
 
+// The displacement of the unit brake (T = 1, PrimitiveSolver to rest) per unit start velocity,
+// acceleration and jerk: buildBrake's nominal brake, so the checker's vertical room is the room
+// that brake needs.
+SafetyChecker::VerticalBrake verticalBrakeOf(const PlannerConfig& config) {
+  const PrimitiveSolver unit(1.0);
+  auto rest = [&unit](int derivative) {
+    FlatOutput start;  // all zero
+    Eigen::Vector3d* entry[] = {&start.velocity_W, &start.acceleration_W, &start.jerk_W};
+    entry[derivative]->z() = 1.0;
+    const PieceCoeffs coeffs = unit.solve(start, Eigen::Vector3d::Zero());
+    return evaluatePiece(coeffs, 1.0, 0).z();
+  };
+  SafetyChecker::VerticalBrake brake;
+  brake.min_duration_s = config.brake_duration_min_s;
+  brake.k_velocity = rest(0);
+  brake.k_acceleration = rest(1);
+  brake.k_jerk = rest(2);
+  return brake;
+}
+
 }  // namespace
 
 void validatePlannerConfig(const PlannerConfig& c) {
@@ -157,6 +177,7 @@ Planner::Planner(const PlannerConfig& config)
                                  config.safety.min_altitude_m, config.safety.max_altitude_m}),
       human_solver_(config.human_primitive_duration_s) {
   validatePlannerConfig(config_);
+  checker_.setVerticalBrake(verticalBrakeOf(config_));
   const size_t nodes = static_cast<size_t>(config_.tree.max_nodes);
   const int human_m =
       samplesIn(config_.human_primitive_duration_s, config_.selection.frechet_dt_s) + 1;

@@ -51,9 +51,18 @@ SafetyViolation SafetyChecker::checkSample(const DistanceField& field, const Eig
   // Cheapest tests first: altitude, map range, dynamics, then the field query.
   // A start outside the altitude band (a brake that dipped below it) may fly back into it but
   // not further out: the bounds widen to the start's altitude.
-  if (p_W.z() < std::min(config_.min_altitude_m, start_z_m_) ||
-      p_W.z() > std::max(config_.max_altitude_m, start_z_m_)) {
+  const double floor_m = std::min(config_.min_altitude_m, start_z_m_);
+  const double ceiling_m = std::max(config_.max_altitude_m, start_z_m_);
+  if (p_W.z() < floor_m || p_W.z() > ceiling_m) {
     return SafetyViolation::kAltitude;
+  }
+  // Later samples must also leave room to brake vertically inside the band (the start is where
+  // the vehicle already is; from it the plan itself must pull up).
+  if (vertical_brake_on_ && !is_start) {
+    const double rest_z = brakeRestAltitude(p_W, v_W, a_W, j_W);
+    if (rest_z < floor_m || rest_z > ceiling_m) {
+      return SafetyViolation::kAltitude;
+    }
   }
   const double half = config_.local_map_half_extent_xy_m;
   if (std::abs(p_W.x() - center_W_.x()) > half || std::abs(p_W.y() - center_W_.y()) > half) {
@@ -79,6 +88,19 @@ SafetyViolation SafetyChecker::checkSample(const DistanceField& field, const Eig
     return SafetyViolation::kClearance;
   }
   return SafetyViolation::kNone;
+}
+
+double SafetyChecker::brakeRestAltitude(const Eigen::Vector3d& p_W, const Eigen::Vector3d& v_W,
+                                        const Eigen::Vector3d& a_W,
+                                        const Eigen::Vector3d& j_W) const {
+  if (!vertical_brake_on_) {
+    return p_W.z();
+  }
+  const double T = std::max(vertical_brake_.min_duration_s,
+                            2.0 * v_W.norm() / config_.max_acceleration_mps2);
+  return p_W.z() + T * (vertical_brake_.k_velocity * v_W.z() +
+                        T * (vertical_brake_.k_acceleration * a_W.z() +
+                             T * vertical_brake_.k_jerk * j_W.z()));
 }
 
 double SafetyChecker::requiredClearanceAfterStart() const {

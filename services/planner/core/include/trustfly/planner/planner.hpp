@@ -184,6 +184,7 @@ class Planner {
 
   // For tests and introspection: the tree and the selection of the last cycle.
   const PrimitiveTree& tree() const { return tree_; }
+  const SafetyChecker& safetyChecker() const { return checker_; }
   const std::vector<double>& lastSelectionCosts() const { return selection_cost_; }
 
   // The human primitive gamma_uh of the last cycle.

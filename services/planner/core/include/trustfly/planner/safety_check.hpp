@@ -57,6 +57,28 @@ class SafetyChecker {
   // climb back instead of every candidate failing at its start (it then sat on the ground).
   // NaN (the default): the band as configured.
   void setStartAltitude(double z_m) { start_z_m_ = z_m; }
+
+  // Vertical braking room (set by the Planner from its brake): with it, a sample after the start
+  // is only safe when the nominal brake from it would come to rest inside the altitude band. The
+  // brake to rest (PrimitiveSolver, end velocity 0) from (v, a, j, snap 0) over T moves
+  //   k_v v T + k_a a T^2 + k_j j T^3,   T = max(min_duration_s, 2 |v| / max_acceleration),
+  // with k_* the displacements of the unit brake over T = 1 (the solve scales with T). Without it
+  // a plan could descend at full rate to just above the floor, and a brake from there (the next
+  // cycle's only option when the candidates fail) sank through it: seen in a kill test, where the
+  // vehicle touched the ground. Off by default (unit tests of the checker alone).
+  struct VerticalBrake {
+    double min_duration_s{0.0};
+    double k_velocity{0.0};
+    double k_acceleration{0.0};
+    double k_jerk{0.0};
+  };
+  void setVerticalBrake(const VerticalBrake& brake) {
+    vertical_brake_ = brake;
+    vertical_brake_on_ = true;
+  }
+  // Altitude [m] where the nominal brake from (p, v, a, j) comes to rest (p.z when off).
+  double brakeRestAltitude(const Eigen::Vector3d& p_W, const Eigen::Vector3d& v_W,
+                           const Eigen::Vector3d& a_W, const Eigen::Vector3d& j_W) const;
   double requiredClearanceAfterStart() const;
 
   // Smallest ESDF distance [m] over the samples of a piece (every check_dt_s and its end);
@@ -85,6 +107,8 @@ class SafetyChecker {
   SafetyConfig config_;
   double start_distance_m_{std::numeric_limits<double>::infinity()};
   double start_z_m_{std::numeric_limits<double>::quiet_NaN()};
+  VerticalBrake vertical_brake_;
+  bool vertical_brake_on_{false};
   Eigen::Vector3d center_W_{Eigen::Vector3d::Zero()};
 };
 
