@@ -434,8 +434,8 @@ void SignedEdt::compute(const std::uint8_t* occupied, double resolution_m, float
   // clamp is <= 0 (every value of the layer is the clamp).
   const double max_keep = 1 << 30;
   for (int z = 0; z < sz; ++z) {
-    const double upper = std::min<double>(max_distance_m,
-                                          layer_bound_m != nullptr ? layer_bound_m[z] : max_distance_m);
+    const double bound = layer_bound_m != nullptr ? layer_bound_m[z] : max_distance_m;
+    const double upper = std::min<double>(max_distance_m, bound);
     const double u = upper / resolution_m;
     layer_keep_[z] = upper <= 0.0 ? 0 : static_cast<std::int32_t>(std::min(max_keep, u * u + 2.0));
   }

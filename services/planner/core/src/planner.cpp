@@ -56,6 +56,24 @@ bool isStoppingBrake(const PieceCoeffs& coeffs, double T, const Eigen::Vector3d&
   return true;
 }
 
+// Brake durations tried, as multiples of the nominal max(brake_duration_min_s, 2 |v| / a_max).
+constexpr double kBrakeFactors[] = {1.0, 1.5, 2.0, 3.0, 4.0};
+
+// Acceleration and jerk within the limits, sampled every T/32 (and at both ends).
+bool withinAccelerationAndJerk(const PieceCoeffs& coeffs, double T, const SafetyConfig& limits) {
+  constexpr int kSamples = 32;
+  const double a2 = limits.max_acceleration_mps2 * limits.max_acceleration_mps2;
+  const double j2 = limits.max_jerk_mps3 * limits.max_jerk_mps3;
+  for (int i = 0; i <= kSamples; ++i) {
+    const double t = T * i / kSamples;
+    if (evaluatePiece(coeffs, t, 2).squaredNorm() > a2 ||
+        evaluatePiece(coeffs, t, 3).squaredNorm() > j2) {
+      return false;
+    }
+  }
+  return true;
+}
+
 double nowMs() {
   return std::chrono::duration<double, std::milli>(
              std::chrono::steady_clock::now().time_since_epoch())
@@ -319,13 +337,48 @@ bool Planner::optimizePath(int node, const StartState& start, const DistanceFiel
   result->status.optimizer_iterations = opt.iterations;
   result->status.optimizer_converged = opt.converged;
   Trajectory trajectory = optimizer_.minco().toTrajectory(start.time_s);
-  const SafetyViolation violation = checker_.checkTrajectory(field, trajectory);
+  const SafetyViolation violation =
+      checker_.checkTrajectory(field, trajectory, SafetyChecker::kPublishedSubsteps);
   if (violation != SafetyViolation::kNone) {
     result->status.rejected_because = violation;
     return false;
   }
+  if (!endsBrakeable(field, trajectory)) {
+    unbrakeable_ = std::move(trajectory);
+    unbrakeable_fallback_ = Fallback::kNone;
+    has_unbrakeable_ = true;
+    return false;
+  }
   result->trajectory = std::move(trajectory);
   return true;
+}
+
+bool Planner::endsBrakeable(const DistanceField& field, const Trajectory& trajectory) const {
+  FlatOutput end;
+  const double t_end = trajectory.endTime();
+  end.position_W = *trajectory.evaluate(t_end, 0);
+  end.velocity_W = *trajectory.evaluate(t_end, 1);
+  end.acceleration_W = *trajectory.evaluate(t_end, 2);
+  end.jerk_W = *trajectory.evaluate(t_end, 3);
+  end.snap_W = *trajectory.evaluate(t_end, 4);
+  constexpr double kAtRestMps = 0.05;
+  if (end.velocity_W.norm() < kAtRestMps && end.acceleration_W.norm() < kAtRestMps) {
+    return true;
+  }
+  // The durations buildBrake tries (the nominal one alone can exceed the acceleration limit).
+  const double nominal =
+      std::max(config_.brake_duration_min_s,
+               2.0 * end.velocity_W.norm() / config_.safety.max_acceleration_mps2);
+  for (const double factor : kBrakeFactors) {
+    const double T = nominal * factor;
+    const PieceCoeffs brake = PrimitiveSolver(T).solve(end, Eigen::Vector3d::Zero());
+    const SafetyViolation after =
+        checker_.checkPiece(field, brake, T, false, SafetyChecker::kPublishedSubsteps);
+    if (after == SafetyViolation::kNone || after == SafetyViolation::kOutsideMap) {
+      return true;
+    }
+  }
+  return false;
 }
 
 bool Planner::buildBrake(const StartState& start, const DistanceField& field, Trajectory* out,
@@ -335,39 +388,44 @@ bool Planner::buildBrake(const StartState& start, const DistanceField& field, Tr
   const double speed = start.state.velocity_W.norm();
   const double nominal =
       std::max(config_.brake_duration_min_s, 2.0 * speed / config_.safety.max_acceleration_mps2);
-  constexpr double kFactors[] = {1.0, 1.5, 2.0, 3.0, 4.0};
   double best_distance = -std::numeric_limits<double>::infinity();
   double best_T = 0.0;
   PieceCoeffs best_coeffs = PieceCoeffs::Zero();
-  for (const double factor : kFactors) {
+  for (const double factor : kBrakeFactors) {
     const double T = nominal * factor;
     const PrimitiveSolver solver(T);
     const PieceCoeffs coeffs = solver.solve(start.state, Eigen::Vector3d::Zero());
     if (isStoppingBrake(coeffs, T, start.state.velocity_W) &&
-        checker_.checkPiece(field, coeffs, T, true) == SafetyViolation::kNone) {
+        checker_.checkPiece(field, coeffs, T, true, SafetyChecker::kPublishedSubsteps) ==
+            SafetyViolation::kNone) {
       *out = Trajectory(start.time_s, {PolynomialPiece{T, coeffs}});
       status->brake_min_distance_m = checker_.minDistance(field, coeffs, T);
       return out->isValid();
     }
   }
-  // Emergency candidates (none above passed the hard check). They start from the same position,
-  // velocity and acceleration but with jerk and snap released: a start taken from the previous
-  // emergency brake carries its jerk (tens of m/s^3 for a short one), and a brake inheriting it
-  // swings the velocity through zero and flies backwards, blind (the camera looks ahead), which
-  // the largest-clearance rule below would otherwise prefer. So a candidate that reverses or
-  // speeds up is never taken (isStoppingBrake); if none from that start stops monotonically, the
-  // start acceleration is released too (then every candidate does). Durations: the shortest
-  // brakes the acceleration limit allows (below brake_duration_min_s: when the start is already
-  // close, stopping sooner is what keeps the distance), then the nominal ones; ties go to the
-  // shorter. Dynamics are not checked otherwise (the tracker saturates; a contact is worse).
+  // Emergency candidates (none above passed the hard check). First from the start state as it
+  // is, within the acceleration and jerk limits: when the previous cycle published an emergency
+  // brake, that keeps decelerating along it.
+  // Then with jerk and snap released: a start taken from a short emergency brake can carry a
+  // jerk of tens of m/s^3, and a brake inheriting it swings the velocity through zero and flies
+  // backwards, blind (the camera looks ahead), which the largest-clearance rule below would
+  // otherwise prefer; so a candidate that reverses or speeds up is never taken
+  // (isStoppingBrake), and the release only happens when no candidate of the level before
+  // stops monotonically. (Releasing them every cycle, as before, restarted the deceleration ramp
+  // from zero jerk each cycle: a vehicle at 1.8 m/s re-braked every 50 ms kept its speed for
+  // 0.45 s and hit the trunk; medium-forest batch flight, pilot 9.) Last, the start
+  // acceleration is released too (then every candidate stops). Durations: the shortest brakes
+  // the acceleration limit allows (below brake_duration_min_s: when the start is already close,
+  // stopping sooner is what keeps the distance), then the nominal ones; ties go to the shorter.
+  // Dynamics are not checked otherwise (the tracker saturates; a contact is worse).
   const double shortest = std::max(0.2, 2.0 * speed / config_.safety.max_acceleration_mps2);
   FlatOutput released = start.state;
-  released.jerk_W.setZero();
-  released.snap_W.setZero();
+  int release = 0;
   auto consider = [&](double T) {
     const PrimitiveSolver solver(T);
     const PieceCoeffs coeffs = solver.solve(released, Eigen::Vector3d::Zero());
     if (!isStoppingBrake(coeffs, T, released.velocity_W)) return;
+    if (release == 0 && !withinAccelerationAndJerk(coeffs, T, config_.safety)) return;
     const double d = checker_.minDistance(field, coeffs, T);
     if (d > best_distance + 1e-6) {
       best_distance = d;
@@ -375,15 +433,19 @@ bool Planner::buildBrake(const StartState& start, const DistanceField& field, Tr
       best_coeffs = coeffs;
     }
   };
-  for (int release_acceleration = 0; release_acceleration < 2 && best_T == 0.0;
-       ++release_acceleration) {
-    if (release_acceleration == 1) released.acceleration_W.setZero();
-    for (const double factor : kFactors) {
+  for (; release < 3 && best_T == 0.0; ++release) {
+    if (release == 1) {
+      released.jerk_W.setZero();
+      released.snap_W.setZero();
+    } else if (release == 2) {
+      released.acceleration_W.setZero();
+    }
+    for (const double factor : kBrakeFactors) {
       const double T = shortest * factor;
       if (T >= nominal - 1e-9) break;
       consider(T);
     }
-    for (const double factor : kFactors) consider(nominal * factor);
+    for (const double factor : kBrakeFactors) consider(nominal * factor);
   }
   // Emergency brake: nothing passes the hard check (the start is inside the margin, or an
   // obstacle was just seen within the stopping distance). Publishing nothing would leave the
@@ -605,22 +667,55 @@ PlanResult Planner::plan(const PlannerInput& input) {
   status.selection_cpu_ms = c_select - c_tree;
 
   // 4.-5. Optimisation (lines 16-17) and the check of what is published.
+  has_unbrakeable_ = false;
   if (best > 0) {
+    const Fallback primitive_kind =
+        config_.optimizer.enabled ? Fallback::kPrimitivePath : Fallback::kNone;
     if (config_.optimizer.enabled && optimizePath(best, start, field, lambda, &result)) {
       result.has_trajectory = true;
       status.fallback = Fallback::kNone;
     } else if (buildPrimitivePath(best, start.time_s, &result.trajectory) &&
-               checker_.checkTrajectory(field, result.trajectory) == SafetyViolation::kNone) {
-      result.has_trajectory = true;
-      status.fallback = config_.optimizer.enabled ? Fallback::kPrimitivePath : Fallback::kNone;
-      if (config_.optimizer.enabled) {
-        status.message = std::string("optimised trajectory rejected (") +
-                         toString(status.rejected_because) + "), primitive path published";
+               checker_.checkTrajectory(field, result.trajectory,
+                                        SafetyChecker::kPublishedSubsteps) ==
+                   SafetyViolation::kNone) {
+      if (endsBrakeable(field, result.trajectory)) {
+        result.has_trajectory = true;
+        status.fallback = primitive_kind;
+        if (config_.optimizer.enabled) {
+          status.message = has_unbrakeable_
+                               ? std::string("optimised trajectory ends where no brake is safe, "
+                                             "primitive path published")
+                               : std::string("optimised trajectory rejected (") +
+                                     toString(status.rejected_because) +
+                                     "), primitive path published";
+        }
+      } else if (!has_unbrakeable_) {
+        unbrakeable_ = result.trajectory;
+        unbrakeable_fallback_ = primitive_kind;
+        has_unbrakeable_ = true;
       }
     }
   }
   status.optimization_ms = nowMs() - t_select;
   status.optimization_cpu_ms = cpuMs() - c_select;
+  if (!result.has_trajectory && has_unbrakeable_) {
+    // A checked brake now is preferred to a path whose end cannot brake; but that path beats an
+    // emergency brake (it passed the hard check over its whole length).
+    PlannerStatus brake_status = status;
+    Trajectory brake;
+    if (buildBrake(relaxed, field, &brake, &brake_status) && !brake_status.emergency_brake) {
+      result.trajectory = std::move(brake);
+      result.has_trajectory = true;
+      status = brake_status;
+      status.fallback = Fallback::kBrake;
+      status.message = "selected path ends where no brake is safe, braking";
+    } else {
+      result.trajectory = std::move(unbrakeable_);
+      result.has_trajectory = true;
+      status.fallback = unbrakeable_fallback_;
+      status.message = "selected path ends where no brake is safe, published (no checked brake)";
+    }
+  }
   if (!result.has_trajectory) {
     if (buildBrake(relaxed, field, &result.trajectory, &status)) {
       result.has_trajectory = true;

@@ -124,11 +124,13 @@ double SafetyChecker::minDistance(const DistanceField& field, const PieceCoeffs&
 }
 
 SafetyViolation SafetyChecker::checkPiece(const DistanceField& field, const PieceCoeffs& coeffs_W,
-                                          double duration_s, bool starts_at_start) const {
+                                          double duration_s, bool starts_at_start,
+                                          int substeps) const {
   if (!std::isfinite(duration_s) || duration_s <= 0.0 || !coeffs_W.allFinite()) {
     return SafetyViolation::kNonFinite;
   }
-  const int steps = std::max(1, static_cast<int>(std::ceil(duration_s / config_.check_dt_s)));
+  const int steps = std::max(1, static_cast<int>(std::ceil(duration_s / config_.check_dt_s))) *
+                    std::max(1, substeps);
   for (int i = 0; i <= steps; ++i) {
     const double t = duration_s * static_cast<double>(i) / static_cast<double>(steps);
     const Eigen::Matrix<double, 3, 4> k = coeffs_W * kinematicBasis(t);
@@ -142,13 +144,14 @@ SafetyViolation SafetyChecker::checkPiece(const DistanceField& field, const Piec
 }
 
 SafetyViolation SafetyChecker::checkTrajectory(const DistanceField& field,
-                                               const Trajectory& trajectory) const {
+                                               const Trajectory& trajectory, int substeps) const {
   if (!trajectory.isValid()) {
     return SafetyViolation::kNonFinite;
   }
   bool first = true;
   for (const PolynomialPiece& piece : trajectory.pieces()) {
-    const SafetyViolation v = checkPiece(field, piece.coeffs_W, piece.duration_s, first);
+    const SafetyViolation v =
+        checkPiece(field, piece.coeffs_W, piece.duration_s, first, substeps);
     first = false;
     if (v != SafetyViolation::kNone) {
       return v;

@@ -204,6 +204,12 @@ class Planner {
   bool buildPrimitivePath(int node, double start_time_s, Trajectory* out);
   bool optimizePath(int node, const StartState& start, const DistanceField& field,
                     const TrustWeights& lambda, PlanResult* result);
+  // Whether a trajectory that passed the hard check also ends where a brake is safe: at rest, or
+  // one of buildBrake's checked brakes from its end state passes (a brake leaving the local map
+  // range counts as passing: beyond it the planner cannot judge, and it re-plans long before it
+  // gets there). A plan that fails this is published only when no checked brake from the start
+  // passes either (then it is still safer than an emergency brake).
+  bool endsBrakeable(const DistanceField& field, const Trajectory& trajectory) const;
   bool buildBrake(const StartState& start, const DistanceField& field, Trajectory* out,
                   PlannerStatus* status);
 
@@ -212,6 +218,10 @@ class Planner {
   SafetyChecker checker_;
   TrajectoryOptimizer optimizer_;
   PrimitiveSolver human_solver_;
+  // A path that passed the hard check but ends where no brake is safe (see endsBrakeable).
+  Trajectory unbrakeable_;
+  Fallback unbrakeable_fallback_{Fallback::kNone};
+  bool has_unbrakeable_{false};
   PieceCoeffs human_primitive_{PieceCoeffs::Zero()};
   // Workspaces (reserved once).
   std::vector<Eigen::Vector3d> human_samples_;

@@ -94,14 +94,20 @@ class SafetyChecker {
                               const Eigen::Vector3d& v_W, const Eigen::Vector3d& a_W,
                               const Eigen::Vector3d& j_W, bool is_start = false) const;
 
-  // A polynomial piece sampled every check_dt_s (and at its end). `starts_at_start`: the piece
-  // begins at the planning start state (see checkSample).
+  // A polynomial piece sampled every check_dt_s / substeps (and at its end). `starts_at_start`:
+  // the piece begins at the planning start state (see checkSample). The tree's candidates are
+  // checked at check_dt_s; what is published at kPublishedSubsteps times finer, because the
+  // dynamic limits have no margin for what happens between samples (a 0.3 s primitive peaked at
+  // a jerk of 65 m/s^3 between two samples within 60).
+  static constexpr int kPublishedSubsteps = 4;
   SafetyViolation checkPiece(const DistanceField& field, const PieceCoeffs& coeffs_W,
-                             double duration_s, bool starts_at_start = false) const;
+                             double duration_s, bool starts_at_start = false,
+                             int substeps = 1) const;
 
   // Every piece of a trajectory, plus its validity (finite coefficients, 1..32 pieces). The
   // trajectory is taken to begin at the planning start state.
-  SafetyViolation checkTrajectory(const DistanceField& field, const Trajectory& trajectory) const;
+  SafetyViolation checkTrajectory(const DistanceField& field, const Trajectory& trajectory,
+                                  int substeps = 1) const;
 
  private:
   SafetyConfig config_;
