@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "analytic_forest.hpp"
@@ -303,6 +304,111 @@ TEST(PlannerEmergencyBrake, FullDownStickLeavesRoomToBrakeAboveTheFloor) {
   }
   // AND the stick was followed down close to the floor
   EXPECT_LT(lowest, floor_m + 0.1);
+}
+
+TEST(PlannerEmergencyBrake, RepeatedEmergencyBrakesKeepDecelerating) {
+  // GIVEN a vehicle at 1.8 m/s and a wall that the shortest brake within the limits (0.6 s)
+  // stops 0.25 m short of: inside the 0.3 m clearance, so no brake passes the hard check and
+  // every cycle publishes an emergency brake, re-planned from the last one 50 ms later
+  FlatOutput s0;
+  s0.position_W = {10.0, 0.0, 1.5};
+  s0.velocity_W = {1.8, 0.0, 0.0};
+  const double stop_x = evaluatePiece(PrimitiveSolver(0.6).solve(s0, Eigen::Vector3d::Zero()),
+                                      0.6, 0).x();
+  const AnalyticForestField field(wallAt(stop_x + 0.25));
+  Planner planner{PlannerConfig{}};
+  PlannerInput in;
+  in.start.state = s0;
+  in.command = {1.8, 0.0, 0.0};
+  in.field = &field;
+  const double v0 = in.start.state.velocity_W.norm();
+  Trajectory current;
+  std::vector<double> speeds;
+  // WHEN re-planning every 50 ms for 0.3 s
+  for (int cycle = 0; cycle < 6; ++cycle) {
+    if (cycle > 0) {
+      in.start = replanStartState(current, current.startTime() + 0.05, 0.0, FlatOutput{}, 0.0);
+      in.current = &current;
+    }
+    speeds.push_back(in.start.state.velocity_W.norm());
+    const PlanResult r = planner.plan(in);
+    ASSERT_TRUE(r.has_trajectory) << "cycle " << cycle;
+    ASSERT_TRUE(r.status.emergency_brake) << "cycle " << cycle;
+    EXPECT_LT(motionAlong(r.trajectory, in.start.state.velocity_W).most_reversed_mps, 0.1);
+    EXPECT_GT(r.status.brake_min_distance_m, 0.2) << "cycle " << cycle;  // the body stays clear
+    current = r.trajectory;
+  }
+  // THEN each brake continues the last one (one 0.6 s profile): the speed falls every cycle and
+  // is down to ~60 % after 0.3 s (re-starting each brake from zero jerk, as before, kept 99 % of
+  // it over 0.45 s in a medium-forest flight, which then hit the trunk)
+  for (size_t k = 1; k < speeds.size(); ++k) EXPECT_LT(speeds[k], speeds[k - 1]) << k;
+  const double v_end = current.evaluate(current.startTime() + 0.05, 1)->norm();
+  EXPECT_LT(v_end, 0.7 * v0) << "speeds " << speeds[1] << " " << speeds[3] << " " << speeds[5];
+}
+
+// Whether one of the planner's checked brakes (the durations buildBrake tries, checked 4x finer)
+// from the end of `traj` passes the hard check or leaves the local map range.
+bool endsBrakeable(const Planner& planner, const DistanceField& field, const Trajectory& traj) {
+  const double te = traj.endTime();
+  FlatOutput end;
+  end.position_W = *traj.evaluate(te, 0);
+  end.velocity_W = *traj.evaluate(te, 1);
+  end.acceleration_W = *traj.evaluate(te, 2);
+  end.jerk_W = *traj.evaluate(te, 3);
+  end.snap_W = *traj.evaluate(te, 4);
+  if (end.velocity_W.norm() < 0.05 && end.acceleration_W.norm() < 0.05) return true;
+  const PlannerConfig& c = planner.config();
+  const double nominal =
+      std::max(c.brake_duration_min_s, 2.0 * end.velocity_W.norm() / c.safety.max_acceleration_mps2);
+  for (const double factor : {1.0, 1.5, 2.0, 3.0, 4.0}) {
+    const double T = nominal * factor;
+    const SafetyViolation v = planner.safetyChecker().checkPiece(
+        field, PrimitiveSolver(T).solve(end, Eigen::Vector3d::Zero()), T, false,
+        SafetyChecker::kPublishedSubsteps);
+    if (v == SafetyViolation::kNone || v == SafetyViolation::kOutsideMap) return true;
+  }
+  return false;
+}
+
+TEST(PlannerEmergencyBrake, PublishedPlansEndWhereACheckedBrakeIsSafe) {
+  // GIVEN three trunks ahead of a vehicle at 1.8 m/s, the stick held full forward
+  const AnalyticForestField field(std::vector<Tree>{
+      Tree{13.0, 0.35, 0.2, 4.0}, Tree{13.6, -0.55, 0.2, 4.0}, Tree{13.6, 1.25, 0.2, 4.0}});
+  int unbrakeable_with_rule = 0, unbrakeable_without = 0;
+  for (const bool rule : {true, false}) {
+    PlannerConfig config;
+    config.require_brakeable_end = rule;
+    Planner planner{config};
+    PlannerInput in;
+    in.start.state.position_W = {10.0, 0.0, 1.5};
+    in.start.state.velocity_W = {1.8, 0.0, 0.0};
+    in.command = {2.0, 0.0, 0.0};
+    in.field = &field;
+    Trajectory current;
+    // WHEN re-planning every 50 ms for 2 s
+    for (int cycle = 0; cycle < 40; ++cycle) {
+      if (cycle > 0) {
+        in.start = replanStartState(current, current.startTime() + 0.05, 0.0, FlatOutput{}, 0.0);
+        in.current = &current;
+      }
+      const PlanResult r = planner.plan(in);
+      ASSERT_TRUE(r.has_trajectory) << "cycle " << cycle;
+      // (a plan whose end cannot brake is still published when no checked brake from the start
+      // passes either; the status says so)
+      const bool excused = r.status.message.find("no checked brake") != std::string::npos;
+      if (r.status.fallback != Fallback::kBrake && !excused &&
+          !endsBrakeable(planner, field, r.trajectory)) {
+        ++(rule ? unbrakeable_with_rule : unbrakeable_without);
+      }
+      if (rule) {
+        EXPECT_GT(minDistanceAlong(r.trajectory, field), 0.2) << "cycle " << cycle;
+      }
+      current = r.trajectory;
+    }
+  }
+  // THEN with the rule every plan ends where a checked brake is safe, and without it some did not
+  EXPECT_EQ(unbrakeable_with_rule, 0);
+  EXPECT_GT(unbrakeable_without, 0);
 }
 
 }  // namespace

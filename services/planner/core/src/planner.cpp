@@ -59,21 +59,6 @@ bool isStoppingBrake(const PieceCoeffs& coeffs, double T, const Eigen::Vector3d&
 // Brake durations tried, as multiples of the nominal max(brake_duration_min_s, 2 |v| / a_max).
 constexpr double kBrakeFactors[] = {1.0, 1.5, 2.0, 3.0, 4.0};
 
-// Acceleration and jerk within the limits, sampled every T/32 (and at both ends).
-bool withinAccelerationAndJerk(const PieceCoeffs& coeffs, double T, const SafetyConfig& limits) {
-  constexpr int kSamples = 32;
-  const double a2 = limits.max_acceleration_mps2 * limits.max_acceleration_mps2;
-  const double j2 = limits.max_jerk_mps3 * limits.max_jerk_mps3;
-  for (int i = 0; i <= kSamples; ++i) {
-    const double t = T * i / kSamples;
-    if (evaluatePiece(coeffs, t, 2).squaredNorm() > a2 ||
-        evaluatePiece(coeffs, t, 3).squaredNorm() > j2) {
-      return false;
-    }
-  }
-  return true;
-}
-
 double nowMs() {
   return std::chrono::duration<double, std::milli>(
              std::chrono::steady_clock::now().time_since_epoch())
@@ -354,6 +339,9 @@ bool Planner::optimizePath(int node, const StartState& start, const DistanceFiel
 }
 
 bool Planner::endsBrakeable(const DistanceField& field, const Trajectory& trajectory) const {
+  if (!config_.require_brakeable_end) {
+    return true;
+  }
   FlatOutput end;
   const double t_end = trajectory.endTime();
   end.position_W = *trajectory.evaluate(t_end, 0);
@@ -381,7 +369,8 @@ bool Planner::endsBrakeable(const DistanceField& field, const Trajectory& trajec
   return false;
 }
 
-bool Planner::buildBrake(const StartState& start, const DistanceField& field, Trajectory* out,
+bool Planner::buildBrake(const StartState& start, const DistanceField& field,
+                         const Trajectory* current, Trajectory* out,
                          PlannerStatus* status) {
   // Stop with zero velocity, acceleration, jerk and snap (eq. 21 with u = 0); try longer
   // durations until one stops without turning back (isStoppingBrake) and passes the hard check.
@@ -404,8 +393,7 @@ bool Planner::buildBrake(const StartState& start, const DistanceField& field, Tr
     }
   }
   // Emergency candidates (none above passed the hard check). First from the start state as it
-  // is, within the acceleration and jerk limits: when the previous cycle published an emergency
-  // brake, that keeps decelerating along it.
+  // is: when the previous cycle published an emergency brake, that keeps decelerating along it.
   // Then with jerk and snap released: a start taken from a short emergency brake can carry a
   // jerk of tens of m/s^3, and a brake inheriting it swings the velocity through zero and flies
   // backwards, blind (the camera looks ahead), which the largest-clearance rule below would
@@ -420,12 +408,10 @@ bool Planner::buildBrake(const StartState& start, const DistanceField& field, Tr
   // Dynamics are not checked otherwise (the tracker saturates; a contact is worse).
   const double shortest = std::max(0.2, 2.0 * speed / config_.safety.max_acceleration_mps2);
   FlatOutput released = start.state;
-  int release = 0;
   auto consider = [&](double T) {
     const PrimitiveSolver solver(T);
     const PieceCoeffs coeffs = solver.solve(released, Eigen::Vector3d::Zero());
     if (!isStoppingBrake(coeffs, T, released.velocity_W)) return;
-    if (release == 0 && !withinAccelerationAndJerk(coeffs, T, config_.safety)) return;
     const double d = checker_.minDistance(field, coeffs, T);
     if (d > best_distance + 1e-6) {
       best_distance = d;
@@ -433,7 +419,16 @@ bool Planner::buildBrake(const StartState& start, const DistanceField& field, Tr
       best_coeffs = coeffs;
     }
   };
-  for (; release < 3 && best_T == 0.0; ++release) {
+  // Continuing the brake being flown: the brake to rest from its own state over its remaining
+  // time is that same polynomial (nine conditions fix a degree-8 piece), so an emergency brake
+  // re-planned every cycle keeps decelerating along one profile instead of starting a new
+  // 0.6 s one from each state it reaches.
+  if (current != nullptr && current->pieces().size() == 1 && current->covers(start.time_s)) {
+    const double remaining = current->endTime() - start.time_s;
+    const auto v_end = current->evaluate(current->endTime(), 1);
+    if (remaining > 0.05 && v_end && v_end->norm() < 1e-6) consider(remaining);
+  }
+  for (int release = 0; release < 3 && best_T == 0.0; ++release) {
     if (release == 1) {
       released.jerk_W.setZero();
       released.snap_W.setZero();
@@ -703,7 +698,7 @@ PlanResult Planner::plan(const PlannerInput& input) {
     // emergency brake (it passed the hard check over its whole length).
     PlannerStatus brake_status = status;
     Trajectory brake;
-    if (buildBrake(relaxed, field, &brake, &brake_status) && !brake_status.emergency_brake) {
+    if (buildBrake(relaxed, field, input.current, &brake, &brake_status) && !brake_status.emergency_brake) {
       result.trajectory = std::move(brake);
       result.has_trajectory = true;
       status = brake_status;
@@ -717,7 +712,7 @@ PlanResult Planner::plan(const PlannerInput& input) {
     }
   }
   if (!result.has_trajectory) {
-    if (buildBrake(relaxed, field, &result.trajectory, &status)) {
+    if (buildBrake(relaxed, field, input.current, &result.trajectory, &status)) {
       result.has_trajectory = true;
       status.fallback = Fallback::kBrake;
       status.message = best > 0 ? "selected path unsafe, braking" : "no safe candidate, braking";

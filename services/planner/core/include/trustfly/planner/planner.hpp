@@ -87,6 +87,9 @@ struct PlannerConfig {
   // Publish the brake with the largest minimum ESDF distance when no brake passes the hard check
   // (PlannerStatus::emergency_brake); false: publish nothing (the old behaviour).
   bool emergency_brake{true};
+  // What is published must also end where one of the checked brakes is safe (endsBrakeable);
+  // false: only the hard check along it (before session 5).
+  bool require_brakeable_end{true};
   SafetyConfig safety;
   TreeConfig tree;
   SelectionConfig selection;
@@ -210,8 +213,10 @@ class Planner {
   // gets there). A plan that fails this is published only when no checked brake from the start
   // passes either (then it is still safer than an emergency brake).
   bool endsBrakeable(const DistanceField& field, const Trajectory& trajectory) const;
-  bool buildBrake(const StartState& start, const DistanceField& field, Trajectory* out,
-                  PlannerStatus* status);
+  // `current`: the trajectory being flown (may be null); when it is a brake to rest, continuing
+  // it is the first emergency candidate.
+  bool buildBrake(const StartState& start, const DistanceField& field, const Trajectory* current,
+                  Trajectory* out, PlannerStatus* status);
 
   PlannerConfig config_;
   PrimitiveTree tree_;
