@@ -7,8 +7,8 @@ planner:
   brake_duration_min_s: 0.6          # shortest braking trajectory tried (last fallback)
   emergency_brake: true              # no brake passes the hard check: publish the one with the
                                      # largest min ESDF distance (never keep the old plan)
-  require_brakeable_end: true        # a published plan must end where a checked brake is safe
-                                     # (else brake now; the plan only when no brake passes)
+  brakeable_within_s: 1.0            # a shorter plan must end where a checked brake is safe
+                                     # (else brake now); 0 = off
 
   safety:                            # hard check of every primitive and of what is published
     vehicle_radius_m: 0.2

@@ -346,9 +346,12 @@ TEST(PlannerEmergencyBrake, RepeatedEmergencyBrakesKeepDecelerating) {
   EXPECT_LT(v_end, 0.7 * v0) << "speeds " << speeds[1] << " " << speeds[3] << " " << speeds[5];
 }
 
-// Whether one of the planner's checked brakes (the durations buildBrake tries, checked 4x finer)
-// from the end of `traj` passes the hard check or leaves the local map range.
-bool endsBrakeable(const Planner& planner, const DistanceField& field, const Trajectory& traj) {
+// Whether `traj` covers `within_s` of safe motion: it is that long, or one of the planner's checked
+// brakes (the durations buildBrake tries, checked 4x finer) from its end passes the hard check
+// or leaves the local map range.
+bool brakeableWithin(const Planner& planner, const DistanceField& field, const Trajectory& traj,
+                     double within_s) {
+  if (traj.endTime() - traj.startTime() >= within_s) return true;
   const double te = traj.endTime();
   FlatOutput end;
   end.position_W = *traj.evaluate(te, 0);
@@ -370,45 +373,49 @@ bool endsBrakeable(const Planner& planner, const DistanceField& field, const Tra
   return false;
 }
 
-TEST(PlannerEmergencyBrake, PublishedPlansEndWhereACheckedBrakeIsSafe) {
-  // GIVEN three trunks ahead of a vehicle at 1.8 m/s, the stick held full forward
-  const AnalyticForestField field(std::vector<Tree>{
-      Tree{13.0, 0.35, 0.2, 4.0}, Tree{13.6, -0.55, 0.2, 4.0}, Tree{13.6, 1.25, 0.2, 4.0}});
-  int unbrakeable_with_rule = 0, unbrakeable_without = 0;
-  for (const bool rule : {true, false}) {
-    PlannerConfig config;
-    config.require_brakeable_end = rule;
-    Planner planner{config};
-    PlannerInput in;
-    in.start.state.position_W = {10.0, 0.0, 1.5};
-    in.start.state.velocity_W = {1.8, 0.0, 0.0};
-    in.command = {2.0, 0.0, 0.0};
-    in.field = &field;
-    Trajectory current;
-    // WHEN re-planning every 50 ms for 2 s
-    for (int cycle = 0; cycle < 40; ++cycle) {
-      if (cycle > 0) {
-        in.start = replanStartState(current, current.startTime() + 0.05, 0.0, FlatOutput{}, 0.0);
-        in.current = &current;
+TEST(PlannerEmergencyBrake, ShortPublishedPlansEndWhereACheckedBrakeIsSafe) {
+  // GIVEN a wall 1.2-2.2 m ahead of a vehicle at 1.8 m/s, the stick held full forward: only short
+  // candidates fit before the wall, and some accelerate towards it
+  double lowest_with = 1e9, lowest_without = 1e9;
+  int unbrakeable_with = 0, unbrakeable_without = 0;
+  for (const double ahead_m : {1.2, 1.5, 1.8, 2.2}) {
+    const AnalyticForestField field(wallAt(10.0 + ahead_m));
+    for (const bool rule : {true, false}) {
+      PlannerConfig config;
+      config.brakeable_within_s = rule ? 1.0 : 0.0;
+      Planner planner{config};
+      PlannerInput in;
+      in.start.state.position_W = {10.0, 0.0, 1.5};
+      in.start.state.velocity_W = {1.8, 0.0, 0.0};
+      in.command = {2.0, 0.0, 0.0};
+      in.field = &field;
+      Trajectory current;
+      // WHEN re-planning every 50 ms for 2 s
+      for (int cycle = 0; cycle < 40; ++cycle) {
+        if (cycle > 0) {
+          in.start =
+              replanStartState(current, current.startTime() + 0.05, 0.0, FlatOutput{}, 0.0);
+          in.current = &current;
+        }
+        const PlanResult r = planner.plan(in);
+        ASSERT_TRUE(r.has_trajectory) << ahead_m << " m, cycle " << cycle;
+        if (r.status.fallback != Fallback::kBrake &&
+            !brakeableWithin(planner, field, r.trajectory, 1.0)) {
+          ++(rule ? unbrakeable_with : unbrakeable_without);
+        }
+        double& lowest = rule ? lowest_with : lowest_without;
+        lowest = std::min(lowest, minDistanceAlong(r.trajectory, field));
+        current = r.trajectory;
       }
-      const PlanResult r = planner.plan(in);
-      ASSERT_TRUE(r.has_trajectory) << "cycle " << cycle;
-      // (a plan whose end cannot brake is still published when no checked brake from the start
-      // passes either; the status says so)
-      const bool excused = r.status.message.find("no checked brake") != std::string::npos;
-      if (r.status.fallback != Fallback::kBrake && !excused &&
-          !endsBrakeable(planner, field, r.trajectory)) {
-        ++(rule ? unbrakeable_with_rule : unbrakeable_without);
-      }
-      if (rule) {
-        EXPECT_GT(minDistanceAlong(r.trajectory, field), 0.2) << "cycle " << cycle;
-      }
-      current = r.trajectory;
     }
   }
-  // THEN with the rule every plan ends where a checked brake is safe, and without it some did not
-  EXPECT_EQ(unbrakeable_with_rule, 0);
+  // THEN with the rule no short plan ends where no checked brake is safe and every published
+  // trajectory keeps the clearance (radius 0.2 + margin 0.1); without it short plans ended so,
+  // and the brakes that followed them came within 0.16-0.21 m (a contact at the body radius)
+  EXPECT_EQ(unbrakeable_with, 0);
+  EXPECT_GE(lowest_with, 0.3 - 1e-3);
   EXPECT_GT(unbrakeable_without, 0);
+  EXPECT_LT(lowest_without, 0.2);
 }
 
 }  // namespace

@@ -339,7 +339,14 @@ bool Planner::optimizePath(int node, const StartState& start, const DistanceFiel
 }
 
 bool Planner::endsBrakeable(const DistanceField& field, const Trajectory& trajectory) const {
-  if (!config_.require_brakeable_end) {
+  if (config_.brakeable_within_s <= 0.0) {
+    return true;
+  }
+  // A plan that is itself safe for brakeable_within_s covers the next cycles (its end is
+  // re-planned dozens of times before it is reached: checking a brake from the end of every plan
+  // braked 30x more often in the dense forest, from the state 1 s ahead 100x, for plans that
+  // were safe for seconds). A shorter plan must end where a checked brake is safe.
+  if (trajectory.endTime() - trajectory.startTime() >= config_.brakeable_within_s) {
     return true;
   }
   FlatOutput end;
@@ -693,30 +700,23 @@ PlanResult Planner::plan(const PlannerInput& input) {
   }
   status.optimization_ms = nowMs() - t_select;
   status.optimization_cpu_ms = cpuMs() - c_select;
-  if (!result.has_trajectory && has_unbrakeable_) {
-    // A checked brake now is preferred to a path whose end cannot brake; but that path beats an
-    // emergency brake (it passed the hard check over its whole length).
-    PlannerStatus brake_status = status;
-    Trajectory brake;
-    if (buildBrake(relaxed, field, input.current, &brake, &brake_status) && !brake_status.emergency_brake) {
-      result.trajectory = std::move(brake);
-      result.has_trajectory = true;
-      status = brake_status;
-      status.fallback = Fallback::kBrake;
-      status.message = "selected path ends where no brake is safe, braking";
-    } else {
-      result.trajectory = std::move(unbrakeable_);
-      result.has_trajectory = true;
-      status.fallback = unbrakeable_fallback_;
-      status.message = "selected path ends where no brake is safe, published (no checked brake)";
-    }
-  }
   if (!result.has_trajectory) {
+    // A path that fails only endsBrakeable loses to any brake, the emergency one included: with
+    // no brake that passes, flying on along a short plan accelerated towards the obstacle every
+    // cycle (unit test: a wall 1.8 m ahead at 1.8 m/s). It is published only when there is no
+    // brake at all (the field has no answer along any, or emergency_brake is off).
     if (buildBrake(relaxed, field, input.current, &result.trajectory, &status)) {
       result.has_trajectory = true;
       status.fallback = Fallback::kBrake;
-      status.message = best > 0 ? "selected path unsafe, braking" : "no safe candidate, braking";
+      status.message = has_unbrakeable_ ? "selected path ends where no brake is safe, braking"
+                       : best > 0       ? "selected path unsafe, braking"
+                                        : "no safe candidate, braking";
       if (status.emergency_brake) status.message += " (emergency: brake below the margin)";
+    } else if (has_unbrakeable_) {
+      result.trajectory = std::move(unbrakeable_);
+      result.has_trajectory = true;
+      status.fallback = unbrakeable_fallback_;
+      status.message = "selected path ends where no brake is safe, published (no brake at all)";
     } else {
       result.trajectory = Trajectory();
       status.error = PlanError::kNoSafeTrajectory;

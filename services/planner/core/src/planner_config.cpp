@@ -12,7 +12,7 @@ PlannerConfig plannerConfigFromYaml(const YAML::Node& planner_node) {
   r.read("human_primitive_duration_s", &c.human_primitive_duration_s, 0.1, 10.0);
   r.read("brake_duration_min_s", &c.brake_duration_min_s, 0.1, 10.0);
   r.read("emergency_brake", &c.emergency_brake);
-  r.read("require_brakeable_end", &c.require_brakeable_end);
+  r.read("brakeable_within_s", &c.brakeable_within_s, 0.0, 10.0);
 
   ConfigReader s = r.child("safety");
   s.read("vehicle_radius_m", &c.safety.vehicle_radius_m, 0.0, 2.0);

@@ -87,9 +87,10 @@ struct PlannerConfig {
   // Publish the brake with the largest minimum ESDF distance when no brake passes the hard check
   // (PlannerStatus::emergency_brake); false: publish nothing (the old behaviour).
   bool emergency_brake{true};
-  // What is published must also end where one of the checked brakes is safe (endsBrakeable);
-  // false: only the hard check along it (before session 5).
-  bool require_brakeable_end{true};
+  // What is published must cover this much time of safe motion: by its own length, or, when
+  // shorter, with one of the checked brakes from its end (endsBrakeable); 0: only the hard
+  // check along it (before session 5).
+  double brakeable_within_s{1.0};
   SafetyConfig safety;
   TreeConfig tree;
   SelectionConfig selection;
@@ -207,8 +208,9 @@ class Planner {
   bool buildPrimitivePath(int node, double start_time_s, Trajectory* out);
   bool optimizePath(int node, const StartState& start, const DistanceField& field,
                     const TrustWeights& lambda, PlanResult* result);
-  // Whether a trajectory that passed the hard check also ends where a brake is safe: at rest, or
-  // one of buildBrake's checked brakes from its end state passes (a brake leaving the local map
+  // Whether a trajectory that passed the hard check covers brakeable_within_s: it is at least
+  // that long, or it ends where a brake is safe (at rest, or one of buildBrake's checked brakes
+  // from its end state passes (a brake leaving the local map
   // range counts as passing: beyond it the planner cannot judge, and it re-plans long before it
   // gets there). A plan that fails this is published only when no checked brake from the start
   // passes either (then it is still safer than an emergency brake).
