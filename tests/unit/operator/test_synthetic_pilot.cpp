@@ -282,6 +282,28 @@ TEST(SyntheticPilot, CorrectsWhenProgressStallsButNotAtEveryStep) {
   EXPECT_LE(pilot.inputCount(), 15u);
 }
 
+TEST(SyntheticPilot, StuckForTwoStallWindowsItLooksForAnotherWay) {
+  // GIVEN an empty forest, so its best intent is straight ahead, and a vehicle that hovers at
+  // x = 10 facing +x whatever the stick says (as a planner that will not take the gap it wants)
+  SyntheticPilot pilot(testProfile(), emptyWorld(), 7);
+  double intent_after_first_stall = 0.0;
+  int stalls_seen = 0;
+  std::uint64_t inputs = 0;
+  for (int k = 0; k * kDt <= 12.0; ++k) {
+    pilot.update(k * kDt, obsAt(k * kDt, 10.0, 0.0, 0.0, 0.0));
+    if (pilot.inputCount() > inputs && pilot.lastReason() == CorrectionReason::kStall &&
+        ++stalls_seen == 1) {
+      intent_after_first_stall = pilot.intentHeading();
+    }
+    inputs = pilot.inputCount();
+  }
+  // THEN after one stall window it still wants straight ahead, but from the second one in a row
+  // the heading it pushed along counts as blocked and its intent lies outside it (0.35 rad)
+  ASSERT_GE(stalls_seen, 2);
+  EXPECT_LT(std::abs(intent_after_first_stall), 0.2);
+  EXPECT_GT(std::abs(pilot.intentHeading()), 0.35);
+}
+
 // ---- Trust ----------------------------------------------------------------------------------
 
 double firstCorrectionAfterStart(const std::vector<Step>& steps) {

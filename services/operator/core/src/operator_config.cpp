@@ -41,6 +41,8 @@ void readPilot(ConfigReader reader, PilotConfig* c, std::string* profiles_file) 
   reader.read("centre_pull_radpm", &c->centre_pull_radpm, 0.0, 1.0);
   reader.read("edge_margin_m", &c->edge_margin_m, 0.0, 10.0);
   reader.read("settle_time_s", &c->settle_time_s, 0.0, 10.0);
+  reader.read("blocked_half_width_rad", &c->blocked_half_width_rad, 0.0, 3.2);
+  reader.read("blocked_memory_s", &c->blocked_memory_s, 0.0, 600.0);
   reader.read("risk_release_factor", &c->risk_release_factor, 1.0, 10.0);
   reader.read("vertical_gain_per_s", &c->vertical_gain_per_s, 0.0, 10.0);
   reader.read("delay_compensation", &c->delay_compensation, 0.0, 1.0);

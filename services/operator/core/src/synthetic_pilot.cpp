@@ -294,6 +294,10 @@ double SyntheticPilot::scoreHeading(const VehicleObservation& obs, double percei
     // Blocked: only chosen when everything is, and then the longest way out wins.
     score -= 1.0 + 2.0 * (1.0 - free / needed_free_m);
   }
+  if (obs.stamp_s < blocked_until_s_ &&
+      std::abs(wrapAngle(heading_rad - blocked_heading_rad_)) < config_.blocked_half_width_rad) {
+    score -= 1.0;  // it pushed this way for two stall windows and the vehicle would not go
+  }
   return score;
 }
 
@@ -335,6 +339,7 @@ bool SyntheticPilot::progressStalled(const VehicleObservation& obs, double tol_s
                           std::max(counter_.held().forward_mps, profile_.cautious_speed_mps) *
                           window;
   const bool stalled = progress_ref_time_s_ > -1e299 && progress < expected;
+  stalls_in_a_row_ = stalled ? stalls_in_a_row_ + 1 : 0;
   progress_ref_x_m_ = obs.position_W.x();
   progress_ref_time_s_ = obs.stamp_s;
   return stalled;
@@ -438,6 +443,10 @@ StickCommand SyntheticPilot::update(double t_s, const VehicleObservation& observ
     urgent = true;
     new_risk_state = true;
   } else if (progressStalled(predicted, s)) {
+    if (stalls_in_a_row_ >= 2) {
+      blocked_heading_rad_ = yaw_hat;
+      blocked_until_s_ = predicted.stamp_s + config_.blocked_memory_s;
+    }
     chooseIntent(predicted, yaw_hat, true);
     e = wrapAngle(intent_heading_rad_ - yaw_hat);
     desired.forward_mps = profile_.cruise_speed_mps;

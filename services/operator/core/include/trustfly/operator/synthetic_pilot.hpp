@@ -10,7 +10,8 @@
 //     the intent while a turn is held, released with a misjudged lead),
 //   - it perceives collision risk (trunk clearance or time to contact below tolerance),
 //     and again when the risk has cleared (speed back up),
-//   - progress along x stalls over a window,
+//   - progress along x stalls over a window (from the second window in a row, the heading it
+//     has been pushing along counts as blocked for a while and it looks for another way),
 //   - the altitude drifts from where it wants to fly.
 // Its intent is a gap between visible trees towards the far end (x = world.length_m). After an
 // input it waits to see the effect (reaction time + a settling pause) before the next one.
@@ -90,6 +91,11 @@ struct PilotConfig {
   double centre_pull_radpm{0.04};   // goal heading = -centre_pull * y (drift back to the middle)
   double edge_margin_m{1.5};        // stays this far inside y = +-width/2
   double settle_time_s{0.4};        // after an input, waits reaction + settle before the next
+  // Stuck for a second stall window in a row: the heading it has been pushing along counts as
+  // blocked (score -1, as a blocked path) within this half-width for this long, so it looks for
+  // another way instead of insisting on a gap the vehicle will not take.
+  double blocked_half_width_rad{0.35};
+  double blocked_memory_s{10.0};
   double risk_release_factor{1.4};  // risk clears once clearance and TTC exceed tol * factor
   double vertical_gain_per_s{0.8};
   double delay_compensation{1.0};  // share of its own reaction delay it extrapolates over
@@ -187,6 +193,9 @@ class SyntheticPilot {
   double last_input_time_s_{-1e300};
   double progress_ref_x_m_{0.0};
   double progress_ref_time_s_{-1e300};
+  int stalls_in_a_row_{0};               // consecutive stall windows without progress
+  double blocked_heading_rad_{0.0};      // see PilotConfig::blocked_*
+  double blocked_until_s_{-1e300};
   std::uint64_t dropped_{0};
   std::uint64_t sample_sequence_{0};
 };
