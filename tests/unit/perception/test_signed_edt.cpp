@@ -109,6 +109,16 @@ TEST(SignedEdt, GivenEmptyOrFullGridWhenTransformedThenValuesClampToMaxDistance)
   const float bound[3] = {-0.05f, 0.05f, 0.15f};
   edt.compute(grid.data(), 0.1, 7.5f, bound, out.data());
   for (int i = 0; i < 60; ++i) EXPECT_EQ(out[i], bound[i / 20]);
+  // ...and an occupied voxel still reads distance 0 to the occupied set in every layer, also
+  // where the clamp leaves the layer's sites out (bound <= 0) and the inside is derived from it
+  grid[7] = 1;       // layer 0 (bound -0.05 m)
+  grid[20 + 3] = 1;  // layer 1
+  edt.compute(grid.data(), 0.1, 7.5f, bound, out.data());
+  EXPECT_EQ(edt.squaredDistanceToOccupied()[7], 0.0f);
+  EXPECT_EQ(edt.squaredDistanceToOccupied()[23], 0.0f);
+  EXPECT_EQ(edt.squaredDistanceToFree()[7], 1.0f);
+  EXPECT_EQ(edt.squaredDistanceToFree()[23], 1.0f);
+  EXPECT_EQ(edt.squaredDistanceToFree()[8], 0.0f);
 }
 
 // Brute-force squared distances (voxel units) to the nearest occupied and the nearest free voxel.

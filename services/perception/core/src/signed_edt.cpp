@@ -430,14 +430,15 @@ void SignedEdt::compute(const std::uint8_t* occupied, double resolution_m, float
 
   // Per layer, the squared distance (voxels) from which every value is clamped: values >= keep
   // come out as min(sqrt(keep) * res, ...) >= the clamp, so sites at or beyond it are dropped in
-  // the y and x passes (the ground bound makes this a few voxels in the low layers). 0 when the
-  // clamp is <= 0 (every value of the layer is the clamp).
+  // the y and x passes (the ground bound makes this a few voxels in the low layers). 1 when the
+  // clamp is <= 0 (every value of the layer is the clamp): the occupied voxels themselves
+  // (distance 0) are always kept, so squaredDistanceToOccupied() is exactly 0 on them.
   const double max_keep = 1 << 30;
   for (int z = 0; z < sz; ++z) {
     const double bound = layer_bound_m != nullptr ? layer_bound_m[z] : max_distance_m;
     const double upper = std::min<double>(max_distance_m, bound);
     const double u = upper / resolution_m;
-    layer_keep_[z] = upper <= 0.0 ? 0 : static_cast<std::int32_t>(std::min(max_keep, u * u + 2.0));
+    layer_keep_[z] = upper <= 0.0 ? 1 : static_cast<std::int32_t>(std::min(max_keep, u * u + 2.0));
   }
 
   // Outside transform (distance to the nearest occupied voxel): z columns in small integers, y

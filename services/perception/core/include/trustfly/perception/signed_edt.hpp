@@ -44,8 +44,8 @@ class SignedEdt {
   // Squared distances in voxel units from the last compute() (for tests): to the nearest occupied
   // voxel and (after a compute() with signed_inside) to the nearest free voxel; kInfinity when
   // none exists. The distance to occupied voxels is exact where it lies below its layer's clamp
-  // (out_m clamps it); where it does not, it may read any value at or above the clamp (sites
-  // that cannot matter are skipped).
+  // (out_m clamps it) and 0 on occupied voxels; elsewhere it may read any value at or above the
+  // clamp (sites that cannot matter are skipped).
   const std::vector<float>& squaredDistanceToOccupied() const { return out_sq_; }
   const std::vector<float>& squaredDistanceToFree() const;
   // Whether the last compute() needed the inside transform (an occupied voxel without a free
