@@ -138,9 +138,15 @@ TEST(RawTerminal, PutsAPseudoTerminalInRawModeAndRestoresIt) {
 }
 
 // Reads from the pty master until `needle` has been seen or ~5 s pass.
+// Reads until `needle` has appeared and the line holding it is complete (the demo may be
+// preempted mid-line: the quit line once arrived as "... v_z=+0.00 m" and "/s" later).
 bool readUntil(int fd, std::string* output, const std::string& needle) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  while (output->find(needle) == std::string::npos) {
+  auto complete = [&] {
+    const std::size_t at = output->find(needle);
+    return at != std::string::npos && output->find('\n', at) != std::string::npos;
+  };
+  while (!complete()) {
     if (std::chrono::steady_clock::now() > deadline) return false;
     struct pollfd p {
       fd, POLLIN, 0
@@ -148,7 +154,7 @@ bool readUntil(int fd, std::string* output, const std::string& needle) {
     if (poll(&p, 1, 100) <= 0) continue;
     char buffer[512];
     const ssize_t n = read(fd, buffer, sizeof(buffer));
-    if (n <= 0) return output->find(needle) != std::string::npos;  // EIO once the child exits
+    if (n <= 0) return complete();  // EIO once the child exits
     output->append(buffer, static_cast<size_t>(n));
   }
   return true;
