@@ -608,6 +608,17 @@ std::uint64_t SimNode::replay(const Checkpoint& cp) {
   return last + 1;
 }
 
+void SimNode::flushWriters() {
+  // The mission is over and the process exits next: its last states, clouds and clock ticks
+  // must reach the readers (an integration test once got 196 of 200 states). Bounded: a reader
+  // that died does not hold the exit up for more than half a second per stream.
+  constexpr double kFlushTimeoutS = 0.5;
+  state_writer_->waitForAcknowledgments(kFlushTimeoutS);
+  cloud_writer_->waitForAcknowledgments(kFlushTimeoutS);
+  clock_writer_->waitForAcknowledgments(kFlushTimeoutS);
+  collision_writer_->waitForAcknowledgments(kFlushTimeoutS);
+}
+
 RunOutcome SimNode::run(const std::atomic<bool>& stop) {
   if (!waitForSubscribers(stop)) return RunOutcome::kNoSubscribers;
   if (stop.load()) return RunOutcome::kStopped;
@@ -637,7 +648,10 @@ RunOutcome SimNode::run(const std::atomic<bool>& stop) {
       failure_ = "simulator failed at tick " + std::to_string(n) + ": " + sim_.error();
       return RunOutcome::kSimulatorFailed;
     }
-    if (done || state.time_s >= timeout_s_) return RunOutcome::kFinished;
+    if (done || state.time_s >= timeout_s_) {
+      flushWriters();
+      return RunOutcome::kFinished;
+    }
 
     ++counters_.state_ticks;
     const bool cycle = n % cycle_every == 0;

@@ -127,6 +127,7 @@ class SimNode {
   void publishCloud(std::uint64_t n);
   void publishState(const VehicleStateSample& state);
   void publishCollisions();
+  void flushWriters();  // waits (bounded) until the readers acknowledged the last samples
   // Moves everything the DDS threads delivered into the node's own queues (validating statuses).
   void drainInbox();
   // Lockstep: waits for PlannerStatus(n) / Trajectory(n); nullptr on timeout or stop.

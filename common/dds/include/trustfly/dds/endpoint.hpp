@@ -125,6 +125,13 @@ class Writer {
   bool waitForMatched(size_t count, double timeout_s) const {
     return detail::waitUntil([&] { return matched() >= count; }, timeout_s);
   }
+  // Blocks until every matched reliable reader has acknowledged what was written, at most
+  // timeout_s: a process that exits right after its last write would otherwise take the
+  // unacknowledged samples with it.
+  bool waitForAcknowledgments(double timeout_s) const {
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(timeout_s)) ==
+           ReturnCode_t::RETCODE_OK;
+  }
   eprosima::fastdds::dds::DataWriter* raw() const { return writer_; }
 
  private:
