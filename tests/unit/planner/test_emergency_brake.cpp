@@ -352,13 +352,7 @@ TEST(PlannerEmergencyBrake, RepeatedEmergencyBrakesKeepDecelerating) {
 bool brakeableWithin(const Planner& planner, const DistanceField& field, const Trajectory& traj,
                      double within_s) {
   if (traj.endTime() - traj.startTime() >= within_s) return true;
-  const double te = traj.endTime();
-  FlatOutput end;
-  end.position_W = *traj.evaluate(te, 0);
-  end.velocity_W = *traj.evaluate(te, 1);
-  end.acceleration_W = *traj.evaluate(te, 2);
-  end.jerk_W = *traj.evaluate(te, 3);
-  end.snap_W = *traj.evaluate(te, 4);
+  const FlatOutput end = *traj.flatOutputClamped(traj.endTime());
   if (end.velocity_W.norm() < 0.05 && end.acceleration_W.norm() < 0.05) return true;
   const PlannerConfig& c = planner.config();
   const double nominal =

@@ -349,13 +349,7 @@ bool Planner::endsBrakeable(const DistanceField& field, const Trajectory& trajec
   if (trajectory.endTime() - trajectory.startTime() >= config_.brakeable_within_s) {
     return true;
   }
-  FlatOutput end;
-  const double t_end = trajectory.endTime();
-  end.position_W = *trajectory.evaluate(t_end, 0);
-  end.velocity_W = *trajectory.evaluate(t_end, 1);
-  end.acceleration_W = *trajectory.evaluate(t_end, 2);
-  end.jerk_W = *trajectory.evaluate(t_end, 3);
-  end.snap_W = *trajectory.evaluate(t_end, 4);
+  const FlatOutput end = *trajectory.flatOutputClamped(trajectory.endTime());
   constexpr double kAtRestMps = 0.05;
   if (end.velocity_W.norm() < kAtRestMps && end.acceleration_W.norm() < kAtRestMps) {
     return true;
