@@ -11,7 +11,8 @@
 namespace trustfly::op {
 namespace {
 
-constexpr double kDt = 0.05;  // 20 Hz, the planning loop rate
+constexpr double kDt = 0.05;
+constexpr double kPiForTest = 3.14159265358979323846;  // 20 Hz, the planning loop rate
 
 // A pilot with round numbers, so scene geometry in the tests is easy to reason about.
 PilotProfile testProfile() {
@@ -302,6 +303,57 @@ TEST(SyntheticPilot, StuckForTwoStallWindowsItLooksForAnotherWay) {
   ASSERT_GE(stalls_seen, 2);
   EXPECT_LT(std::abs(intent_after_first_stall), 0.2);
   EXPECT_GT(std::abs(pilot.intentHeading()), 0.35);
+}
+
+// ---- Turning ---------------------------------------------------------------------------------
+
+TEST(SyntheticPilot, FacingBackwardsItKeepsTurningOneWayRound) {
+  // GIVEN an empty forest (its intent is +x) and a vehicle flying backwards whose yaw wobbles
+  // across pi (+-0.15 rad) whatever the stick says: the shorter way round flips with every wobble
+  SyntheticPilot pilot(testProfile(), emptyWorld(), 8);
+  int sign_changes = 0;
+  double last_sign = 0.0;
+  for (int k = 0; k * kDt <= 12.0; ++k) {
+    const double t = k * kDt;
+    const double yaw = kPiForTest + 0.15 * std::sin(1.3 * t);
+    const StickCommand c = pilot.update(t, obsAt(t, 30.0 - 1.0 * t, 0.0, yaw, 1.0));
+    if (std::abs(c.yaw_rate_radps) > 0.05) {
+      const double sign = c.yaw_rate_radps > 0.0 ? 1.0 : -1.0;
+      sign_changes += (last_sign != 0.0 && sign != last_sign) ? 1 : 0;
+      last_sign = sign;
+    }
+  }
+  // THEN it turns and keeps turning the way it chose (a pilot that reverses the stick at every
+  // look never turns round; with turn_commit_rad = 0 it reversed the stick here)
+  EXPECT_NE(last_sign, 0.0);
+  EXPECT_EQ(sign_changes, 0);
+}
+
+TEST(SyntheticPilot, WhenTheVehicleTurnsFasterThanTheStickItStopsTheTurnInTime) {
+  // GIVEN an empty forest seen through a wide camera (its intent is +x from the start), the
+  // vehicle at yaw -1.4 rad and a closed loop in which the vehicle's yaw rate follows twice the
+  // stick with a 0.3 s lag (as the yaw follows a planned velocity that bends faster than the
+  // unicycle, and keeps bending for a moment after the stick is released)
+  PilotConfig config;
+  config.camera_horizontal_fov_rad = 3.0;
+  SyntheticPilot pilot(testProfile(), emptyWorld(), 12, config);
+  double yaw = -1.4, yaw_rate = 0.0, x = 1.5, y = 0.0;
+  double overshoot = -1.0;
+  StickCommand c;
+  for (int k = 0; k * kDt <= 6.0; ++k) {
+    const double t = k * kDt;
+    c = pilot.update(t, obsAt(t, x, y, yaw, c.forward_mps));
+    yaw_rate += (2.0 * c.yaw_rate_radps - yaw_rate) * kDt / 0.3;
+    yaw += yaw_rate * kDt;
+    x += c.forward_mps * std::cos(yaw) * kDt;
+    y += c.forward_mps * std::sin(yaw) * kDt;
+    overshoot = std::max(overshoot, yaw - pilot.intentHeading());
+  }
+  // THEN it extrapolates the turn it sees, not the one its stick asks for, and lets go early
+  // enough: the heading passes the intent by less than 0.2 rad (0.10 rad; 0.30 rad when it
+  // extrapolated with the stick's rate)
+  ASSERT_LT(std::abs(pilot.intentHeading()), 0.2);
+  EXPECT_LT(overshoot, 0.2);
 }
 
 // ---- Trust ----------------------------------------------------------------------------------

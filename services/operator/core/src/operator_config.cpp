@@ -46,6 +46,8 @@ void readPilot(ConfigReader reader, PilotConfig* c, std::string* profiles_file) 
   reader.read("risk_release_factor", &c->risk_release_factor, 1.0, 10.0);
   reader.read("vertical_gain_per_s", &c->vertical_gain_per_s, 0.0, 10.0);
   reader.read("delay_compensation", &c->delay_compensation, 0.0, 1.0);
+  reader.read("yaw_rate_window_s", &c->yaw_rate_window_s, 0.01, 2.0);
+  reader.read("turn_commit_rad", &c->turn_commit_rad, 0.0, 3.1);
   reader.read("nominal_trust", &c->nominal_trust, 0.01, 10.0);
   reader.read("min_tolerance_scale", &c->min_tolerance_scale, 0.01, 1.0);
   reader.read("max_tolerance_scale", &c->max_tolerance_scale, 1.0, 10.0);

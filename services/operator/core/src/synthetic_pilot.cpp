@@ -102,9 +102,8 @@ double SyntheticPilot::toleranceScale() const {
                     config_.max_tolerance_scale);
 }
 
-const VehicleObservation* SyntheticPilot::delayedObservation(double t_s) const {
-  // Newest observation at least reaction_time_s old; none while the pilot has not "seen" yet.
-  const double seen_by = t_s - profile_.reaction_time_s + 1e-9;
+const VehicleObservation* SyntheticPilot::delayedObservation(double t_s, double delay_s) const {
+  const double seen_by = t_s - delay_s + 1e-9;
   const int capacity = static_cast<int>(delay_line_.size());
   for (int i = 1; i <= delay_count_; ++i) {
     const int index = (delay_head_ - i + capacity) % capacity;
@@ -329,6 +328,16 @@ void SyntheticPilot::chooseIntent(const VehicleObservation& obs, double perceive
   }
 }
 
+double SyntheticPilot::turnError(double yaw_rad) const {
+  const double e = wrapAngle(intent_heading_rad_ - yaw_rad);
+  const double omega = counter_.held().yaw_rate_radps;
+  if (std::abs(omega) > profile_.dead_band.yaw_rate_radps && omega * e < 0.0 &&
+      std::abs(e) > kPi - config_.turn_commit_rad) {
+    return e + std::copysign(2.0 * kPi, omega);  // keep turning the way it turns
+  }
+  return e;
+}
+
 bool SyntheticPilot::progressStalled(const VehicleObservation& obs, double tol_scale) {
   const double window = profile_.stall_window_s * tol_scale;
   if (obs.stamp_s - progress_ref_time_s_ < window) {
@@ -360,7 +369,8 @@ StickCommand SyntheticPilot::update(double t_s, const VehicleObservation& observ
   delay_head_ = (delay_head_ + 1) % capacity;
   delay_count_ = std::min(delay_count_ + 1, capacity);
 
-  const VehicleObservation* seen = delayedObservation(t_s);
+  // What it sees is reaction_time_s old; none while the pilot has not "seen" yet.
+  const VehicleObservation* seen = delayedObservation(t_s, profile_.reaction_time_s);
   if (seen == nullptr || seen->stamp_s <= last_processed_stamp_s_) {
     return counter_.held();
   }
@@ -379,10 +389,21 @@ StickCommand SyntheticPilot::update(double t_s, const VehicleObservation& observ
   updateOwnTrust(obs);
 
   // The pilot knows it has been holding the stick while its view lagged: it extrapolates the
-  // vehicle over (a fraction of) its reaction time with the held yaw rate and the seen motion.
+  // vehicle over (a fraction of) its reaction time with the held yaw rate and the seen motion;
+  // when the view turns faster the same way than the stick asks, with the rate it sees.
   // Decisions use this predicted state; perception and trust use what was seen.
   const double lag = profile_.reaction_time_s * config_.delay_compensation;
-  const double turn = counter_.held().yaw_rate_radps * lag;
+  double yaw_rate = counter_.held().yaw_rate_radps;
+  const VehicleObservation* before =
+      delayedObservation(t_s, profile_.reaction_time_s + config_.yaw_rate_window_s);
+  if (before != nullptr && obs.stamp_s - before->stamp_s > 1e-6) {
+    const double seen_rate =
+        wrapAngle(obs.yaw_rad - before->yaw_rad) / (obs.stamp_s - before->stamp_s);
+    if (seen_rate * yaw_rate > 0.0 && std::abs(seen_rate) > std::abs(yaw_rate)) {
+      yaw_rate = seen_rate;
+    }
+  }
+  const double turn = yaw_rate * lag;
   const Eigen::Rotation2Dd half_turn(0.5 * turn), full_turn(turn);
   VehicleObservation predicted = obs;
   predicted.position_W.head<2>() += half_turn * obs.velocity_W.head<2>() * lag;
@@ -423,7 +444,7 @@ StickCommand SyntheticPilot::update(double t_s, const VehicleObservation& observ
   CorrectionReason reason = CorrectionReason::kNone;
   bool urgent = false;
   bool new_risk_state = risk_active_;
-  double e = wrapAngle(intent_heading_rad_ - yaw_hat);
+  double e = turnError(yaw_hat);
   const double lead = profile_.turn_lead_s;
   const double max_yaw = config_.limits.max_yaw_rate_radps;
   const double yaw_db = profile_.dead_band.yaw_rate_radps;
@@ -436,7 +457,7 @@ StickCommand SyntheticPilot::update(double t_s, const VehicleObservation& observ
   } else if (risk_now && !risk_active_) {
     // Something is too close: slow down and aim for the best gap now.
     chooseIntent(predicted, yaw_hat, true);
-    e = wrapAngle(intent_heading_rad_ - yaw_hat);
+    e = turnError(yaw_hat);
     desired.forward_mps = profile_.cautious_speed_mps;
     desired.yaw_rate_radps = signedClamp(profile_.turn_gain_per_s * e, max_yaw);
     reason = CorrectionReason::kCollisionRisk;
@@ -448,7 +469,7 @@ StickCommand SyntheticPilot::update(double t_s, const VehicleObservation& observ
       blocked_until_s_ = predicted.stamp_s + config_.blocked_memory_s;
     }
     chooseIntent(predicted, yaw_hat, true);
-    e = wrapAngle(intent_heading_rad_ - yaw_hat);
+    e = turnError(yaw_hat);
     desired.forward_mps = profile_.cruise_speed_mps;
     double yaw = signedClamp(profile_.turn_gain_per_s * e, max_yaw);
     if (std::abs(yaw - held.yaw_rate_radps) <= yaw_db) {

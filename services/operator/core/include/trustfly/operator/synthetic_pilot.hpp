@@ -99,6 +99,14 @@ struct PilotConfig {
   double risk_release_factor{1.4};  // risk clears once clearance and TTC exceed tol * factor
   double vertical_gain_per_s{0.8};
   double delay_compensation{1.0};  // share of its own reaction delay it extrapolates over
+  // The view's rotation rate it perceives, from the two seen frames this far apart [s]. It
+  // extrapolates its delayed view with this rate when the vehicle turns faster than its stick
+  // asks (the yaw follows the planned velocity, which bends around trunks).
+  double yaw_rate_window_s{0.2};
+  // While it holds a turn, an intent up to pi + turn_commit_rad round that way is reached by
+  // turning on, not by reversing the stick (facing backwards, the shorter way flips with every
+  // noisy look; a pilot that chose a direction keeps it).
+  double turn_commit_rad{0.6};
   // Tolerance scaling with own trust: s = clamp(T / nominal_trust, min, max); heading
   // tolerance * s, clearance / s, time-to-contact / s, stall window * s.
   double nominal_trust{0.75};
@@ -159,7 +167,11 @@ class SyntheticPilot {
                           double speed_mps, double half_width_m) const;
 
  private:
-  const VehicleObservation* delayedObservation(double t_s) const;
+  // Newest observation at least `delay_s` old; nullptr if none is.
+  const VehicleObservation* delayedObservation(double t_s, double delay_s) const;
+  // Heading error towards the intent from `yaw_rad`, measured the way the held turn goes when
+  // that is at most turn_commit_rad longer than the shorter way.
+  double turnError(double yaw_rad) const;
   void perceive(const VehicleObservation& obs, double perceived_yaw_rad);
   void removeOccluded();
   void updateOwnTrust(const VehicleObservation& obs);
