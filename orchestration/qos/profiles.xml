@@ -54,10 +54,32 @@
       </transport_descriptor>
     </transport_descriptors>
 
+    <!-- The default. Listens on UDPv4 127.0.0.1 only (metatraffic and user unicast locators;
+         port 0 = the well-known ports of the participant id), so trustfly's own services reach
+         each other over loopback UDP and never through a shared-memory port listener: Fast DDS
+         2.9's SHM listeners could spin or lose a peer killed with -9 and restarted
+         (docs/reliability.md, "Shared memory and restarts"). The SHM transport stays for output:
+         participants left at vendor defaults (a ROS 2 tool on the host) announce SHM locators
+         and an outside address the loopback white list cannot reach. The bulk topics (clouds,
+         ESDF) are zero-copy through data sharing, which needs no transport. -->
     <participant profile_name="trustfly_localhost" is_default_profile="true">
       <rtps>
         <name>trustfly</name>
+        <defaultUnicastLocatorList>
+          <locator>
+            <udpv4>
+              <address>127.0.0.1</address>
+            </udpv4>
+          </locator>
+        </defaultUnicastLocatorList>
         <builtin>
+          <metatrafficUnicastLocatorList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </metatrafficUnicastLocatorList>
           <initialPeersList>
             <locator>
               <udpv4>
@@ -74,13 +96,13 @@
       </rtps>
     </participant>
 
-    <!-- As trustfly_localhost without the SHM transport (small samples over UDP loopback; the
-         bulk topics' data sharing is transport-independent and stays zero-copy). For the lockstep
-         sim-restart test: Fast DDS 2.9's SHM listener can spin forever (100 % CPU, nothing
-         received) when a peer is killed with -9 while the listener's process is stopped
-         (SIGSTOP) and the restarted peer cleans the dead one's segment (docs/reliability.md,
-         Known limits). -->
-    <participant profile_name="trustfly_localhost_udp">
+    <!-- The default before session 6: also listens on shared memory, so small samples between
+         trustfly's services go through SHM ports. ~9 % faster in the lockstep loop bench
+         (real-time factor 4.37x against 3.99x, medians side by side) and ~0.4 ms lower
+         state-to-trajectory p50, but a service restarted after kill -9 may not be rediscovered
+         and a stopped peer's listener can spin (docs/reliability.md, "Shared memory and
+         restarts"). Opt in with TRUSTFLY_DDS_PARTICIPANT_PROFILE=trustfly_localhost_shm. -->
+    <participant profile_name="trustfly_localhost_shm">
       <rtps>
         <name>trustfly</name>
         <builtin>
@@ -93,6 +115,7 @@
           </initialPeersList>
         </builtin>
         <userTransports>
+          <transport_id>trustfly_shm</transport_id>
           <transport_id>trustfly_udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>

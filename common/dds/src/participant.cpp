@@ -3,6 +3,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -264,6 +265,19 @@ std::string Participant::transportSummary() const {
       out += "other";
     }
   }
+  // Where it listens (the configured lists; empty = the transports' defaults).
+  const auto locators = [](const eprosima::fastdds::rtps::LocatorList& list) {
+    std::string s;
+    for (const auto& l : list) {
+      s += s.empty() ? "" : ",";
+      s += l.kind == LOCATOR_KIND_UDPv4
+               ? "UDPv4(" + eprosima::fastrtps::rtps::IPLocator::toIPv4string(l) + ")"
+               : "kind" + std::to_string(l.kind);
+    }
+    return s;
+  };
+  out += "] unicast=[" + locators(qos.wire_protocol().default_unicast_locator_list);
+  out += "] meta_unicast=[" + locators(qos.wire_protocol().builtin.metatrafficUnicastLocatorList);
   return out + "]";
 }
 

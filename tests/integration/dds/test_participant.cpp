@@ -5,7 +5,14 @@
 
 #include <gtest/gtest.h>
 
+#include <spawn.h>
+#include <sys/wait.h>
+
 #include <cstdlib>
+#include <string>
+#include <vector>
+
+extern char** environ;
 
 namespace trustfly::dds {
 namespace {
@@ -38,7 +45,21 @@ TEST(Participant, DefaultIsLocalhostOnlyWithSharedMemory) {
   Participant p;
   EXPECT_EQ(p.profile(), "trustfly_localhost");
   // The effective QoS, not the file: a misspelt XML tag would silently fall back to defaults.
-  EXPECT_EQ(p.transportSummary(), "builtin=0 user=[SHM,UDPv4(127.0.0.1)]");
+  // It listens on UDP loopback only (no SHM port listener); SHM stays for output to
+  // vendor-default participants.
+  EXPECT_EQ(p.transportSummary(),
+            "builtin=0 user=[SHM,UDPv4(127.0.0.1)] unicast=[UDPv4(127.0.0.1)] "
+            "meta_unicast=[UDPv4(127.0.0.1)]");
+}
+
+TEST(Participant, TheShmProfileStillListensOnTheTransportsDefaults) {
+  // The opt-in profile of before session 6 (docs/reliability.md): no listening locators set, so
+  // both transports listen (SHM ports included).
+  ParticipantOptions o = ParticipantOptions::named("shm");
+  o.participant_profile = "trustfly_localhost_shm";
+  Participant p(o);
+  EXPECT_EQ(p.transportSummary(),
+            "builtin=0 user=[SHM,UDPv4(127.0.0.1)] unicast=[] meta_unicast=[]");
 }
 
 TEST(Participant, EnvironmentSelectsTheNetworkMode) {
@@ -98,6 +119,46 @@ TEST(Participant, TwoLocalhostParticipantsDiscoverAndExchange) {
   EXPECT_EQ(got->sequence_number(), 42u);
   EXPECT_DOUBLE_EQ(got->position().x(), 1.25);
   EXPECT_DOUBLE_EQ(got->yaw(), 0.5);
+}
+
+// A ROS 2 tool or any Fast DDS program left at vendor defaults (built-in transports) on the same
+// host must see trustfly's topics and reach its readers, both ways. DISABLED_: the peer multicasts
+// out of every interface, so this runs only inside the namespace of
+// tests/integration/loopback/loopback_only_test.sh (--gtest_also_run_disabled_tests).
+TEST(Participant, DISABLED_ExchangesWithAVendorDefaultParticipantOnTheHost) {
+  const TopicSpec<trustfly_msgs::msg::VehicleStatePubSubType> echo{
+      "/trustfly_test/echo", "ros2_default", false, "as received", "vendor_default_peer"};
+  Participant participant(trustfly::dds::ParticipantOptions::named("vendor_interop"));
+  Writer<trustfly_msgs::msg::VehicleStatePubSubType> writer(participant, topics::kVehicleState);
+  Reader<trustfly_msgs::msg::VehicleStatePubSubType> reader(participant, echo);
+  std::vector<std::string> args = {TRUSTFLY_VENDOR_DEFAULT_PEER, "--count", "5", "--timeout-s",
+                                   "40", "--domain", std::to_string(participant.domainId())};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ), 0);
+  const bool matched = writer.waitForMatched(1, 30.0) && reader.waitForMatched(1, 30.0);
+  std::uint64_t last_echo = 0;
+  for (std::uint64_t n = 1; matched && n <= 200 && reader.received() < 5; ++n) {
+    trustfly_msgs::msg::VehicleState s;
+    s.sequence_number(1000 + n);
+    s.position().x(0.5 * static_cast<double>(n));
+    const std::uint64_t before = reader.received();
+    writer.write(s);
+    if (reader.waitForData(before, 0.1)) {
+      if (const auto got = reader.latest()) {
+        last_echo = got->sequence_number();
+        EXPECT_DOUBLE_EQ(got->position().x(), 0.5 * static_cast<double>(last_echo - 1000));
+      }
+    }
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(matched) << "the vendor-default participant and trustfly's did not match both ways";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  EXPECT_GE(reader.received(), 5u);
+  EXPECT_GT(last_echo, 1000u);
 }
 
 TEST(ZeroCopy, RefusesNonPlainType) {

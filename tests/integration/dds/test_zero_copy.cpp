@@ -8,6 +8,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,11 @@ struct Received {
 };
 
 Received receiveFromPeer(bool copy_path) {
+  // The copy path of 2 MiB samples runs over the SHM copy profile of the dataplane bench, as
+  // trustfly's default profile listens on UDP loopback only; the peer inherits the choice.
+  if (copy_path) {
+    setenv("TRUSTFLY_DDS_PARTICIPANT_PROFILE", "trustfly_bench_shm", 1);
+  }
   Participant participant(trustfly::dds::ParticipantOptions::named("zero_copy_reader"));
   const TopicSpec<trustfly_msgs::msg::LocalEsdfPubSubType>& spec = topics::kLocalEsdf;
   Reader<trustfly_msgs::msg::LocalEsdfPubSubType> reader(
@@ -58,6 +64,9 @@ Received receiveFromPeer(bool copy_path) {
   int status = 0;
   waitpid(pid, &status, 0);
   r.peer_exit = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  if (copy_path) {
+    unsetenv("TRUSTFLY_DDS_PARTICIPANT_PROFILE");
+  }
   return r;
 }
 

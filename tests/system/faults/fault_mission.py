@@ -663,15 +663,10 @@ def main():
         else:
             hosts = {"local": Host("local")}
             placement = {n: "local" for n in ORDER + ["sim"]}
+            # The default profile: small samples over UDP loopback, never an SHM port listener
+            # (a peer killed with -9 and restarted once hung such a listener or stayed
+            # unmatched; docs/reliability.md, "Shared memory and restarts").
             env_extra = {}
-            if args.scenario in ("resume", "kill"):
-                # Small samples over UDP loopback, not the SHM transport: with the planner stopped
-                # (SIGSTOP) while the sim is killed, Fast DDS 2.9's SHM listener in the planner
-                # could spin forever once the restarted sim cleaned the dead one's segment (2 of
-                # 15 runs hung so), and in the realtime kill test a sim restarted after kill -9
-                # once stayed unmatched for 3 x 60 s (docs/reliability.md, Known limits). Data
-                # sharing (the clouds, the ESDF) is unaffected.
-                env_extra = {"TRUSTFLY_DDS_PARTICIPANT_PROFILE": "trustfly_localhost_udp"}
         for h in hosts.values():
             h.start()
         fleet = Fleet(make_services(args, run_dir, hosts, placement, lockstep, env_extra))

@@ -112,7 +112,8 @@ class Participant {
   eprosima::fastdds::dds::DataWriterQos writerQos(const std::string& profile) const;
   eprosima::fastdds::dds::DataReaderQos readerQos(const std::string& profile) const;
 
-  // Effective transports, for tests and logs: e.g. "builtin=0 user=[SHM,UDPv4(127.0.0.1)]".
+  // Effective transports and listening locators, for tests and logs: e.g. "builtin=0
+  // user=[SHM,UDPv4(127.0.0.1)] unicast=[UDPv4(127.0.0.1)] meta_unicast=[UDPv4(127.0.0.1)]".
   std::string transportSummary() const;
 
  private:
