@@ -11,8 +11,8 @@
 namespace trustfly::op {
 namespace {
 
-constexpr double kDt = 0.05;
-constexpr double kPiForTest = 3.14159265358979323846;  // 20 Hz, the planning loop rate
+constexpr double kDt = 0.05;  // 20 Hz, the planning loop rate
+constexpr double kPiForTest = 3.14159265358979323846;
 
 // A pilot with round numbers, so scene geometry in the tests is easy to reason about.
 PilotProfile testProfile() {
