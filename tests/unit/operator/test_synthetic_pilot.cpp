@@ -2,11 +2,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "trustfly/common/prng.hpp"
+#include "trustfly/operator/operator_config.hpp"
 
 namespace trustfly::op {
 namespace {
@@ -324,7 +329,7 @@ TEST(SyntheticPilot, FacingBackwardsItKeepsTurningOneWayRound) {
     }
   }
   // THEN it turns and keeps turning the way it chose (a pilot that reverses the stick at every
-  // look never turns round; with turn_commit_rad = 0 it reversed the stick here)
+  // look never turns round; with turn_commit_rad = 0 it does so here)
   EXPECT_NE(last_sign, 0.0);
   EXPECT_EQ(sign_changes, 0);
 }
@@ -350,8 +355,8 @@ TEST(SyntheticPilot, WhenTheVehicleTurnsFasterThanTheStickItStopsTheTurnInTime) 
     overshoot = std::max(overshoot, yaw - pilot.intentHeading());
   }
   // THEN it extrapolates the turn it sees, not the one its stick asks for, and lets go early
-  // enough: the heading passes the intent by less than 0.2 rad (0.10 rad; 0.30 rad when it
-  // extrapolated with the stick's rate)
+  // enough: the heading passes the intent by less than 0.2 rad (0.10 rad; extrapolating
+  // with the stick's rate instead gives 0.30 rad)
   ASSERT_LT(std::abs(pilot.intentHeading()), 0.2);
   EXPECT_LT(overshoot, 0.2);
 }
@@ -414,6 +419,345 @@ TEST(SyntheticPilot, OwnTrustFollowsWhatItPerceives) {
   EXPECT_LT(scared.toleranceScale(), clear.toleranceScale());
 }
 
+// ---- Trust coupling ------------------------------------------------------------------------
+
+// A weaving flight through a random forest (trust varies along it), one pilot, every step.
+struct CoupledStep {
+  Step step;
+  double trust;
+  double scale;
+};
+
+std::vector<CoupledStep> flyWeaving(SyntheticPilot* pilot, double duration_s) {
+  std::vector<CoupledStep> steps;
+  for (int k = 0; k * kDt <= duration_s; ++k) {
+    const double t = k * kDt;
+    const double yaw = 0.4 * std::sin(0.5 * t);
+    const StickCommand c = pilot->update(t, obsAt(t, 1.5 + 1.5 * t, 3.0 * std::sin(0.2 * t), yaw,
+                                                  1.5));
+    steps.push_back({{t, c, pilot->inputCount()}, pilot->trust(), pilot->toleranceScale()});
+  }
+  return steps;
+}
+
+std::vector<Step> commandsOf(const std::vector<CoupledStep>& steps) {
+  std::vector<Step> out;
+  for (const CoupledStep& s : steps) out.push_back(s.step);
+  return out;
+}
+
+TEST(SyntheticPilot, TrustCouplingOneIsTheProportionalPilotBitForBit) {
+  // GIVEN a medium forest, a scripted weaving flight and three pilots that differ only in
+  // trust_coupling: the default, an explicit 1.0 and 2.0
+  const ForestWorld world = randomForest(100, 7);
+  const PilotProfile profile = generatePilotProfiles()[3];
+  PilotConfig one, two;
+  one.trust_coupling = 1.0;
+  two.trust_coupling = 2.0;
+  SyntheticPilot a(profile, world, 42), b(profile, world, 42, one), c(profile, world, 42, two);
+  const std::vector<CoupledStep> sa = flyWeaving(&a, 40.0);
+  const std::vector<CoupledStep> sb = flyWeaving(&b, 40.0);
+  const std::vector<CoupledStep> sc = flyWeaving(&c, 40.0);
+  // THEN coupling 1 gives the default's commands bit for bit, its scale is exactly
+  // clamp(T / 0.75, 0.5, 1.25) at every step, and the flight is sensitive to the coupling
+  EXPECT_TRUE(sameSteps(commandsOf(sa), commandsOf(sb)));
+  for (const CoupledStep& s : sb) {
+    ASSERT_EQ(s.scale, std::clamp(s.trust / 0.75, 0.5, 1.25)) << s.step.t_s;
+  }
+  EXPECT_GT(b.inputCount(), 3u);
+  EXPECT_FALSE(sameSteps(commandsOf(sa), commandsOf(sc)));
+}
+
+TEST(SyntheticPilot, TrustCouplingZeroIsATrustBlindPilot) {
+  // GIVEN trust-blind pilots (coupling 0) starting wary (T = 0.3) and trusting (T = 0.95),
+  // rushing past a row of trunks 0.5 m off the path (their trust falls)
+  ForestWorld row;
+  for (double x = 6.0; x < 40.0; x += 1.5) row.trees.push_back(Tree{x, 0.5, 0.2, 4.0});
+  PilotConfig blind;
+  blind.trust_coupling = 0.0;
+  for (const double initial : {0.3, 0.95}) {
+    PilotProfile profile = testProfile();
+    profile.trust.initial_trust = initial;
+    SyntheticPilot pilot(profile, row, 8, blind);
+    // THEN the tolerance scale is exactly 1 before and throughout the flight
+    EXPECT_EQ(pilot.toleranceScale(), 1.0);
+    double lowest_trust = initial;
+    for (int k = 0; k * kDt <= 15.0; ++k) {
+      pilot.update(k * kDt, obsAt(k * kDt, 1.5 + 2.0 * k * kDt, 0.0, 0.0, 2.0));
+      ASSERT_EQ(pilot.toleranceScale(), 1.0) << "T0 " << initial << " t " << k * kDt;
+      lowest_trust = std::min(lowest_trust, pilot.trust());
+    }
+    EXPECT_LT(lowest_trust, initial - 0.05);  // its trust did move
+  }
+  for (const double trust : {0.0, 0.2, 0.75, 1.0}) {
+    EXPECT_EQ(trustToleranceScale(trust, blind), 1.0) << trust;
+  }
+}
+
+TEST(SyntheticPilot, TrustCouplingTwoSquaresTheTrustRatio) {
+  // GIVEN a pilot with coupling 2 starting at T = 0.6 (below the nominal 0.75) and the same
+  // pilot with coupling 1
+  PilotProfile profile = testProfile();
+  profile.trust.initial_trust = 0.6;
+  PilotConfig squared;
+  squared.trust_coupling = 2.0;
+  SyntheticPilot pilot(profile, emptyWorld(), 3, squared), proportional(profile, emptyWorld(), 3);
+  // THEN its scale is (0.6 / 0.75)^2 = 0.64 (the proportional one: 0.8)
+  EXPECT_DOUBLE_EQ(pilot.toleranceScale(), 0.64);
+  EXPECT_DOUBLE_EQ(proportional.toleranceScale(), 0.8);
+  // AND while its trust falls past a row of trunks, the scale is clamp((T / 0.75)^2, 0.5, 1.25)
+  ForestWorld row;
+  for (double x = 6.0; x < 40.0; x += 1.5) row.trees.push_back(Tree{x, 0.5, 0.2, 4.0});
+  SyntheticPilot scared(profile, row, 8, squared);
+  int unclamped_below_nominal = 0;
+  for (int k = 0; k * kDt <= 15.0; ++k) {
+    scared.update(k * kDt, obsAt(k * kDt, 1.5 + 2.0 * k * kDt, 0.0, 0.0, 2.0));
+    const double ratio = scared.trust() / 0.75;
+    EXPECT_DOUBLE_EQ(scared.toleranceScale(), std::clamp(ratio * ratio, 0.5, 1.25)) << k * kDt;
+    unclamped_below_nominal += (ratio < 1.0 && ratio * ratio > 0.5) ? 1 : 0;
+  }
+  EXPECT_GT(unclamped_below_nominal, 0);
+  EXPECT_LT(scared.trust(), 0.6);
+}
+
+TEST(SyntheticPilot, RejectsATrustCouplingOutOfRange) {
+  PilotConfig config;
+  config.trust_coupling = -1.0;
+  EXPECT_THROW(SyntheticPilot(testProfile(), emptyWorld(), 1, config), ConfigError);
+  config.trust_coupling = 10.5;
+  EXPECT_THROW(SyntheticPilot(testProfile(), emptyWorld(), 1, config), ConfigError);
+  config.trust_coupling = std::nan("");
+  EXPECT_THROW(SyntheticPilot(testProfile(), emptyWorld(), 1, config), ConfigError);
+}
+
+// ---- Pilot style: the assistive pilot ----------------------------------------------------------
+
+PilotConfig assistiveConfig() {
+  PilotConfig config;
+  config.style = PilotStyle::kAssistive;
+  return config;
+}
+
+TEST(SyntheticPilot, PilotStyleNamesRoundTripAndUnknownNamesAreRejected) {
+  EXPECT_EQ(parsePilotStyle("gap"), PilotStyle::kGapChoosing);
+  EXPECT_EQ(parsePilotStyle("assistive"), PilotStyle::kAssistive);
+  EXPECT_STREQ(toString(PilotStyle::kGapChoosing), "gap");
+  EXPECT_STREQ(toString(PilotStyle::kAssistive), "assistive");
+  EXPECT_EQ(PilotConfig{}.style, PilotStyle::kGapChoosing);
+  try {
+    parsePilotStyle("zigzag");
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("zigzag"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parsePilotStyle("Gap"), std::invalid_argument);
+}
+
+TEST(SyntheticPilot, AssistivePilotInOpenSpaceHeadsAtTheGoalWithFewInputs) {
+  // GIVEN no trees and an assistive pilot on a vehicle flying straight +x (its goal direction)
+  SyntheticPilot straight(testProfile(), emptyWorld(), 2, assistiveConfig());
+  for (int k = 0; k * kDt <= 20.0; ++k) {
+    straight.update(k * kDt, obsAt(k * kDt, 1.5 + 2.0 * k * kDt, 0.0, 0.0, 2.0));
+    ASSERT_EQ(straight.intentHeading(), 0.0) << k * kDt;
+  }
+  // THEN it holds the stick after the start (one input)
+  EXPECT_EQ(straight.inputCount(), 1u);
+  EXPECT_EQ(straight.style(), PilotStyle::kAssistive);
+  // AND flying a unicycle from 4 m off the centre line facing 0.4 rad away from it, it turns to
+  // the goal direction (centre pull: -0.04 * y), reaches the far end and uses few inputs
+  SyntheticPilot offset(testProfile(), emptyWorld(), 2, assistiveConfig());
+  double x = 1.5, y = 4.0, yaw = 0.4;
+  StickCommand c;
+  bool reached = false;
+  for (int k = 0; k * kDt <= 60.0 && !reached; ++k) {
+    c = offset.update(k * kDt, obsAt(k * kDt, x, y, yaw, c.forward_mps));
+    yaw += c.yaw_rate_radps * kDt;
+    x += c.forward_mps * std::cos(yaw) * kDt;
+    y += c.forward_mps * std::sin(yaw) * kDt;
+    reached = x >= ForestWorld{}.length_m;
+  }
+  EXPECT_TRUE(reached);
+  EXPECT_LT(std::abs(y), 2.0);
+  EXPECT_LT(std::abs(yaw - offset.intentHeading()), 0.3);
+  EXPECT_LE(offset.inputCount(), 8u);
+}
+
+// One trunk on the course centre line and a vehicle flying straight at it at 2 m/s (scripted,
+// whatever the stick says) until its surface is 0.05 m from the trunk.
+struct HeadOnRecord {
+  double t_s;
+  double true_clearance_m;  // vehicle (radius 0.25) surface to trunk surface
+  double intent_rad;
+  double forward_mps;
+  double scale;
+  CorrectionReason reason;
+};
+
+constexpr double kTrunkX = 12.0, kTrunkR = 0.3, kVehicleR = 0.25;
+
+std::vector<HeadOnRecord> flyHeadOn(SyntheticPilot* pilot) {
+  std::vector<HeadOnRecord> records;
+  for (int k = 0;; ++k) {
+    const double t = k * kDt;
+    const double x = 1.5 + 2.0 * t;
+    const double clearance = kTrunkX - kTrunkR - kVehicleR - x;
+    if (clearance < 0.05) break;
+    const StickCommand c = pilot->update(t, obsAt(t, x, 0.0, 0.0, 2.0));
+    records.push_back({t, clearance, pilot->intentHeading(), c.forward_mps,
+                       pilot->toleranceScale(), pilot->lastReason()});
+  }
+  return records;
+}
+
+ForestWorld headOnWorld() {
+  ForestWorld world;
+  world.trees.push_back(Tree{kTrunkX, 0.0, kTrunkR, 4.0});
+  return world;
+}
+
+TEST(SyntheticPilot, AssistivePilotKeepsTheGoalHeadingAtATrunkUntilDangerWhileTheGapPilotReAims) {
+  const PilotProfile profile = testProfile();
+  SyntheticPilot assistive(profile, headOnWorld(), 9, assistiveConfig());
+  SyntheticPilot gap(profile, headOnWorld(), 9);
+  const std::vector<HeadOnRecord> as = flyHeadOn(&assistive);
+  const std::vector<HeadOnRecord> gs = flyHeadOn(&gap);
+
+  // The assistive pilot: cruise, intent = goal heading (0) until it slows down for the trunk.
+  std::size_t slow = as.size();
+  for (std::size_t i = 0; i < as.size(); ++i) {
+    if (as[i].t_s > 1.0 && as[i].forward_mps < 0.5 * profile.cruise_speed_mps) {
+      slow = i;
+      break;
+    }
+  }
+  ASSERT_LT(slow, as.size()) << "never slowed down";
+  for (std::size_t i = 0; i <= slow; ++i) {
+    ASSERT_EQ(as[i].intent_rad, 0.0) << "re-aimed before danger at t = " << as[i].t_s;
+  }
+  // It slows to its cautious speed because of the trunk, when the time to contact it would see
+  // (after its reaction time, extrapolated over it) falls below its tolerance.
+  EXPECT_EQ(as[slow].reason, CorrectionReason::kCollisionRisk);
+  EXPECT_NEAR(as[slow].forward_mps, profile.cautious_speed_mps, 0.2 * profile.cautious_speed_mps);
+  const double ttc_tol = profile.time_to_contact_tolerance_s / as[slow].scale;
+  const double ttc = as[slow].true_clearance_m / 2.0;
+  EXPECT_LT(ttc, ttc_tol + 0.1) << "slowed at t = " << as[slow].t_s;
+  EXPECT_GT(ttc, ttc_tol - 0.4) << "slowed at t = " << as[slow].t_s;
+  std::printf("assistive: slowed at t=%.2f s, ttc %.2f s (tolerance %.2f s)\n", as[slow].t_s, ttc,
+              ttc_tol);
+
+  // Only when contact looks imminent (clearance below half its tolerance) does it steer away.
+  std::size_t away = as.size();
+  for (std::size_t i = slow; i < as.size(); ++i) {
+    if (std::abs(as[i].intent_rad) > 0.1) {
+      away = i;
+      break;
+    }
+  }
+  ASSERT_LT(away, as.size()) << "never steered away";
+  const double half_tol = 0.5 * profile.clearance_tolerance_m / as[away].scale;
+  EXPECT_LT(as[away].true_clearance_m, half_tol + 0.15) << "t = " << as[away].t_s;
+  EXPECT_GT(std::abs(as[away].intent_rad), 0.8);  // it turns hard away from the trunk
+  EXPECT_TRUE(assistive.evading());
+  std::printf("assistive: steered away at t=%.2f s, clearance %.2f m (half tolerance %.2f m)\n",
+              as[away].t_s, as[away].true_clearance_m, half_tol);
+
+  // The gap pilot in the same scene picks a gap beside the trunk well before any danger, still
+  // at cruise speed.
+  std::size_t gap_aim = gs.size();
+  for (std::size_t i = 0; i < gs.size(); ++i) {
+    if (std::abs(gs[i].intent_rad) > 0.1) {
+      gap_aim = i;
+      break;
+    }
+  }
+  ASSERT_LT(gap_aim, gs.size()) << "gap pilot never re-aimed";
+  EXPECT_LT(gs[gap_aim].t_s + 1.0, as[slow].t_s)
+      << "gap pilot re-aimed at t = " << gs[gap_aim].t_s;
+  EXPECT_GT(gs[gap_aim].forward_mps, 0.5 * profile.cruise_speed_mps);
+  std::printf("gap: re-aimed at t=%.2f s, clearance %.2f m\n", gs[gap_aim].t_s,
+              gs[gap_aim].true_clearance_m);
+}
+
+TEST(SyntheticPilot, AssistivePilotReturnsToCruiseAndTheGoalHeadingWhenTheDangerClears) {
+  // GIVEN the head-on approach flown by an assistive pilot until it steers away, then the vehicle
+  // passing the trunk on the side (as the assistance would) and flying on along +x
+  const PilotProfile profile = testProfile();
+  SyntheticPilot pilot(profile, headOnWorld(), 9, assistiveConfig());
+  auto motion = [](double t) {
+    // Straight at the trunk, then a sidestep to y = 1.5 between x = 9 and 11, then straight on.
+    const double x = 1.5 + 2.0 * t;
+    const double y = x < 9.0 ? 0.0 : (x < 11.0 ? 1.5 * (x - 9.0) / 2.0 : 1.5);
+    const double yaw = (x >= 9.0 && x < 11.0) ? std::atan2(1.5, 2.0) : 0.0;
+    return obsAt(t, x, y, yaw, 2.0);
+  };
+  bool saw_risk = false, saw_cleared = false;
+  for (int k = 0; k * kDt <= 12.0; ++k) {
+    pilot.update(k * kDt, motion(k * kDt));
+    saw_risk = saw_risk || pilot.lastReason() == CorrectionReason::kCollisionRisk;
+    saw_cleared = saw_cleared || (saw_risk && pilot.lastReason() == CorrectionReason::kRiskCleared);
+  }
+  // THEN once past it, it is back at cruise with its intent the goal heading (centre pull)
+  EXPECT_TRUE(saw_risk);
+  EXPECT_TRUE(saw_cleared);
+  EXPECT_FALSE(pilot.evading());
+  EXPECT_GT(pilot.command().forward_mps, 0.8 * profile.cruise_speed_mps);
+  EXPECT_DOUBLE_EQ(pilot.intentHeading(), -0.04 * 1.5);
+}
+
+TEST(SyntheticPilot, AssistivePilotStuckTriesAnotherHeadingThenReturnsToTheGoal) {
+  // GIVEN an empty forest and a vehicle that hovers at x = 10 facing +x for 8 s whatever the
+  // stick says, then flies on along +x
+  SyntheticPilot pilot(testProfile(), emptyWorld(), 7, assistiveConfig());
+  auto motion = [](double t) {
+    return t < 8.0 ? obsAt(t, 10.0, 0.0, 0.0, 0.0) : obsAt(t, 10.0 + 2.0 * (t - 8.0), 0.0, 0.0, 2.0);
+  };
+  double max_detour = 0.0;
+  int stalls = 0;
+  std::uint64_t inputs = 0;
+  for (int k = 0; k * kDt <= 16.0; ++k) {
+    pilot.update(k * kDt, motion(k * kDt));
+    if (pilot.inputCount() > inputs && pilot.lastReason() == CorrectionReason::kStall) ++stalls;
+    inputs = pilot.inputCount();
+    if (k * kDt < 8.0) max_detour = std::max(max_detour, std::abs(pilot.intentHeading()));
+  }
+  // THEN while stuck it turns towards another heading (outside the blocked +-0.35 rad from the
+  // second stall on) and, moving again, it wants the goal direction
+  EXPECT_GE(stalls, 2);
+  EXPECT_GE(max_detour, 0.35 - 1e-9);
+  EXPECT_EQ(pilot.intentHeading(), 0.0);
+}
+
+// ---- Config -------------------------------------------------------------------------------
+
+std::string operatorConfigError(const std::string& yaml) {
+  try {
+    ConfigReader reader(YAML::Load(yaml), "operator");
+    loadOperatorConfig(reader);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SyntheticPilot, ConfigReadsStyleAndTrustCouplingAndNamesTheKeyOnErrors) {
+  ConfigReader reader(YAML::Load("synthetic_pilot: {style: assistive, trust_coupling: 2.5}"),
+                      "operator");
+  const OperatorConfig c = loadOperatorConfig(reader);
+  EXPECT_EQ(c.pilot.style, PilotStyle::kAssistive);
+  EXPECT_DOUBLE_EQ(c.pilot.trust_coupling, 2.5);
+  ConfigReader empty(YAML::Node(), "operator");
+  const OperatorConfig d = loadOperatorConfig(empty);
+  EXPECT_EQ(d.pilot.style, PilotStyle::kGapChoosing);
+  EXPECT_EQ(d.pilot.trust_coupling, 1.0);
+
+  const std::string coupling = operatorConfigError("synthetic_pilot: {trust_coupling: -1}");
+  EXPECT_NE(coupling.find("operator.synthetic_pilot.trust_coupling"), std::string::npos)
+      << coupling;
+  const std::string style = operatorConfigError("synthetic_pilot: {style: zigzag}");
+  EXPECT_NE(style.find("operator.synthetic_pilot.style"), std::string::npos) << style;
+  EXPECT_NE(style.find("zigzag"), std::string::npos) << style;
+}
+
 // ---- Closed-loop sanity --------------------------------------------------------------------
 
 TEST(SyntheticPilot, FliesAUnicycleThroughMediumForestsWithoutHittingTrees) {
@@ -435,7 +779,7 @@ TEST(SyntheticPilot, FliesAUnicycleThroughMediumForestsWithoutHittingTrees) {
                 r.reached, r.collided, r.time_s, static_cast<unsigned long long>(r.inputs),
                 pilot.trust());
   }
-  // AND most reach x = 70 without touching a tree (16/20 at the time of writing; the pilot
+  // AND most reach x = 70 without touching a tree (15/20 with these forests and profiles; the pilot
   // alone, with its reaction delay and noisy perception, has no planner to keep it clear)
   EXPECT_GE(clean, 14);
   EXPECT_GE(reached, 19);

@@ -1,5 +1,7 @@
 #include "trustfly/operator/operator_config.hpp"
 
+#include <string>
+
 namespace trustfly::op {
 
 namespace {
@@ -24,6 +26,9 @@ void readDeadBand(ConfigReader reader, StickDeadBand* band) {
 
 void readPilot(ConfigReader reader, PilotConfig* c, std::string* profiles_file) {
   reader.read("profiles_file", profiles_file);
+  std::string style = toString(c->style);
+  reader.readChoice("style", &style, {"gap", "assistive"});
+  c->style = parsePilotStyle(style);
   readLimits(reader.child("limits"), &c->limits);
   reader.read("camera_horizontal_fov_rad", &c->camera_horizontal_fov_rad, 0.1, 3.1);
   reader.read("camera_range_m", &c->camera_range_m, 1.0, 100.0);
@@ -48,6 +53,7 @@ void readPilot(ConfigReader reader, PilotConfig* c, std::string* profiles_file) 
   reader.read("delay_compensation", &c->delay_compensation, 0.0, 1.0);
   reader.read("yaw_rate_window_s", &c->yaw_rate_window_s, 0.01, 2.0);
   reader.read("turn_commit_rad", &c->turn_commit_rad, 0.0, 3.1);
+  reader.read("trust_coupling", &c->trust_coupling, 0.0, 10.0);
   reader.read("nominal_trust", &c->nominal_trust, 0.01, 10.0);
   reader.read("min_tolerance_scale", &c->min_tolerance_scale, 0.01, 1.0);
   reader.read("max_tolerance_scale", &c->max_tolerance_scale, 1.0, 10.0);

@@ -5,6 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "trustfly/common/config.hpp"
 
 namespace trustfly::op {
 
@@ -42,6 +46,31 @@ const char* toString(CorrectionReason reason) {
       return "altitude";
   }
   return "unknown";
+}
+
+const char* toString(PilotStyle style) {
+  switch (style) {
+    case PilotStyle::kGapChoosing:
+      return "gap";
+    case PilotStyle::kAssistive:
+      return "assistive";
+  }
+  return "unknown";
+}
+
+PilotStyle parsePilotStyle(const std::string& name) {
+  if (name == "gap") return PilotStyle::kGapChoosing;
+  if (name == "assistive") return PilotStyle::kAssistive;
+  throw std::invalid_argument("pilot style '" + name + "' is not one of {gap, assistive}");
+}
+
+double trustToleranceScale(double trust, const PilotConfig& config) {
+  const double ratio = trust / config.nominal_trust;
+  // Exactly the ratio for the proportional pilot (pow(x, 1) need not be bit-exact everywhere).
+  const double scaled = config.trust_coupling == 1.0   ? ratio
+                        : config.trust_coupling == 0.0 ? 1.0
+                                                       : std::pow(ratio, config.trust_coupling);
+  return std::clamp(scaled, config.min_tolerance_scale, config.max_tolerance_scale);
 }
 
 // ---- PerceivedForestField -------------------------------------------------------------------
@@ -83,6 +112,10 @@ SyntheticPilot::SyntheticPilot(const PilotProfile& profile, const ForestWorld& w
       noise_seed_(hashMix(static_cast<std::uint64_t>(profile.seed), seed)),
       prng_(hashMix(noise_seed_, 0x5eedULL)),
       counter_(profile.dead_band) {
+  if (!(config_.trust_coupling >= 0.0 && config_.trust_coupling <= 10.0)) {
+    throw ConfigError("synthetic pilot: trust_coupling " + std::to_string(config_.trust_coupling) +
+                      " is out of range [0, 10]");
+  }
   config_.trust.trust_initial = profile.trust.initial_trust;
   config_.trust.performance_factor = profile.trust.alpha_p;
   config_.trust.rate_increase = profile.trust.alpha_plus;
@@ -98,8 +131,16 @@ SyntheticPilot::SyntheticPilot(const PilotProfile& profile, const ForestWorld& w
 }
 
 double SyntheticPilot::toleranceScale() const {
-  return std::clamp(trust_state_.trust / config_.nominal_trust, config_.min_tolerance_scale,
-                    config_.max_tolerance_scale);
+  return trustToleranceScale(trust_state_.trust, config_);
+}
+
+SyntheticPilot::Tolerances SyntheticPilot::tolerances() const {
+  Tolerances tol;
+  tol.scale = toleranceScale();
+  tol.heading_rad = profile_.heading_tolerance_rad * tol.scale;
+  tol.clearance_m = profile_.clearance_tolerance_m / tol.scale;
+  tol.time_to_contact_s = profile_.time_to_contact_tolerance_s / tol.scale;
+  return tol;
 }
 
 const VehicleObservation* SyntheticPilot::delayedObservation(double t_s, double delay_s) const {
@@ -273,6 +314,18 @@ double SyntheticPilot::freeDistance(const Eigen::Vector3d& position_W, double he
   return free;
 }
 
+double SyntheticPilot::goalHeading(const Eigen::Vector3d& position_W) const {
+  return std::clamp(-config_.centre_pull_radpm * position_W.y(), -0.5, 0.5);
+}
+
+double SyntheticPilot::freeSpaceHeading(const Eigen::Vector3d& position_W) const {
+  const double edge = 0.5 * world_.width_m - config_.edge_margin_m;
+  if (std::abs(position_W.y()) > edge) {
+    return std::copysign(0.5, -position_W.y());
+  }
+  return goalHeading(position_W);
+}
+
 double SyntheticPilot::scoreHeading(const VehicleObservation& obs, double perceived_yaw_rad,
                                     double heading_rad, double needed_free_m) const {
   const double scale = toleranceScale();
@@ -283,7 +336,7 @@ double SyntheticPilot::scoreHeading(const VehicleObservation& obs, double percei
       0.5 * config_.camera_horizontal_fov_rad) {
     free = std::min(free, config_.unseen_free_m);  // it cannot see there: only a guess
   }
-  const double goal = std::clamp(-config_.centre_pull_radpm * obs.position_W.y(), -0.5, 0.5);
+  const double goal = goalHeading(obs.position_W);
   double score = free / config_.camera_range_m -
                  config_.goal_weight * std::abs(wrapAngle(heading_rad - goal)) / kHalfPi;
   if (has_intent_) {
@@ -304,7 +357,7 @@ void SyntheticPilot::chooseIntent(const VehicleObservation& obs, double perceive
                                   bool force) {
   const double speed = std::max(obs.velocity_W.head<2>().norm(), 0.5 * profile_.cruise_speed_mps);
   const double needed = speed * profile_.time_to_contact_tolerance_s / toleranceScale();
-  const double goal = std::clamp(-config_.centre_pull_radpm * obs.position_W.y(), -0.5, 0.5);
+  const double goal = goalHeading(obs.position_W);
   const int n = std::max(config_.heading_candidates, 2);
   double best_heading = goal;
   double best_score = -std::numeric_limits<double>::infinity();
@@ -358,11 +411,10 @@ double SyntheticPilot::noisy(double value) {
   return value * (1.0 + profile_.stick_noise_fraction * prng_.gaussian());
 }
 
-StickCommand SyntheticPilot::update(double t_s, const VehicleObservation& observation) {
-  if (!finite(observation) || !std::isfinite(t_s)) {
-    ++dropped_;
-    return counter_.held();
-  }
+// ---- One look: perceive, predict, judge the risk, decide, act -------------------------------
+
+bool SyntheticPilot::takeDelayedObservation(double t_s, const VehicleObservation& observation,
+                                            VehicleObservation* seen) {
   // Delay line (ring buffer, fixed capacity: no allocation here).
   const int capacity = static_cast<int>(delay_line_.size());
   delay_line_[static_cast<std::size_t>(delay_head_)] = observation;
@@ -370,24 +422,24 @@ StickCommand SyntheticPilot::update(double t_s, const VehicleObservation& observ
   delay_count_ = std::min(delay_count_ + 1, capacity);
 
   // What it sees is reaction_time_s old; none while the pilot has not "seen" yet.
-  const VehicleObservation* seen = delayedObservation(t_s, profile_.reaction_time_s);
-  if (seen == nullptr || seen->stamp_s <= last_processed_stamp_s_) {
-    return counter_.held();
+  const VehicleObservation* delayed = delayedObservation(t_s, profile_.reaction_time_s);
+  if (delayed == nullptr || delayed->stamp_s <= last_processed_stamp_s_) {
+    return false;
   }
-  const VehicleObservation obs = *seen;
-  last_processed_stamp_s_ = obs.stamp_s;
-  if (obs.position_W.x() >= world_.length_m) {
-    return counter_.held();  // across the finish line: nothing left to steer for
+  *seen = *delayed;
+  last_processed_stamp_s_ = seen->stamp_s;
+  if (seen->position_W.x() >= world_.length_m) {
+    return false;  // across the finish line: nothing left to steer for
   }
   if (progress_ref_time_s_ < -1e299) {
-    progress_ref_time_s_ = obs.stamp_s;
-    progress_ref_x_m_ = obs.position_W.x();
+    progress_ref_time_s_ = seen->stamp_s;
+    progress_ref_x_m_ = seen->position_W.x();
   }
+  return true;
+}
 
-  const double seen_yaw = obs.yaw_rad + profile_.heading_noise_rad * prng_.gaussian();
-  perceive(obs, seen_yaw);
-  updateOwnTrust(obs);
-
+VehicleObservation SyntheticPilot::predictState(double t_s, const VehicleObservation& obs,
+                                                double seen_yaw_rad, double* yaw_hat) const {
   // The pilot knows it has been holding the stick while its view lagged: it extrapolates the
   // vehicle over (a fraction of) its reaction time with the held yaw rate and the seen motion;
   // when the view turns faster the same way than the stick asks, with the rate it sees.
@@ -410,144 +462,285 @@ StickCommand SyntheticPilot::update(double t_s, const VehicleObservation& observ
   predicted.position_W.z() += obs.velocity_W.z() * lag;
   predicted.velocity_W.head<2>() = full_turn * obs.velocity_W.head<2>();
   predicted.yaw_rad = obs.yaw_rad + turn;
-  const double yaw_hat = seen_yaw + turn;
-  chooseIntent(predicted, yaw_hat, false);
+  *yaw_hat = seen_yaw_rad + turn;
+  return predicted;
+}
 
-  // Tolerances tighten as the pilot's own trust falls (SPEC 4).
-  const double s = toleranceScale();
-  const double heading_tol = profile_.heading_tolerance_rad * s;
-  const double clearance_tol = profile_.clearance_tolerance_m / s;
-  const double ttc_tol = profile_.time_to_contact_tolerance_s / s;
-
-  // Perceived risk along the direction of motion.
+SyntheticPilot::Risk SyntheticPilot::assessRisk(const VehicleObservation& predicted,
+                                                double yaw_hat, const Tolerances& tol) const {
+  Risk risk;
   const double speed = predicted.velocity_W.head<2>().norm();
-  const double motion_heading =
+  risk.motion_heading_rad =
       speed > 0.3 ? std::atan2(predicted.velocity_W.y(), predicted.velocity_W.x()) : yaw_hat;
-  const double ttc = freeDistance(predicted.position_W, motion_heading, config_.vehicle_radius_m) /
-                     std::max(speed, 0.1);
+  const double ttc =
+      freeDistance(predicted.position_W, risk.motion_heading_rad, config_.vehicle_radius_m) /
+      std::max(speed, 0.1);
   double clearance = std::numeric_limits<double>::infinity();
-  const double mx = std::cos(motion_heading), my = std::sin(motion_heading);
-  for (const PerceivedTree& tree : perceived_) {
+  double clearance_in_front = std::numeric_limits<double>::infinity();
+  const double mx = std::cos(risk.motion_heading_rad), my = std::sin(risk.motion_heading_rad);
+  const double half_fov = 0.5 * config_.camera_horizontal_fov_rad;
+  for (std::size_t j = 0; j < perceived_.size(); ++j) {
+    const PerceivedTree& tree = perceived_[j];
     const double rx = tree.x_m - predicted.position_W.x();
     const double ry = tree.y_m - predicted.position_W.y();
-    if (rx * mx + ry * my > -0.3) {  // what is ahead or just beside
-      clearance =
-          std::min(clearance, std::hypot(rx, ry) - tree.radius_m - config_.vehicle_radius_m);
+    const double along = rx * mx + ry * my;
+    if (along > -0.3) {  // what is ahead or just beside
+      const double c = std::hypot(rx, ry) - tree.radius_m - config_.vehicle_radius_m;
+      clearance = std::min(clearance, c);
+      const double off_axis = std::abs(std::atan2(ry * mx - rx * my, along));
+      if (off_axis <= half_fov && c < clearance_in_front) {  // in front: in the middle of the view
+        clearance_in_front = c;
+        risk.nearest_in_front = static_cast<int>(j);
+      }
     }
   }
-  const bool risk_now = clearance < clearance_tol || ttc < ttc_tol;
-  const bool risk_gone = clearance > clearance_tol * config_.risk_release_factor &&
-                         ttc > ttc_tol * config_.risk_release_factor;
+  risk.now = clearance < tol.clearance_m || ttc < tol.time_to_contact_s;
+  risk.gone = clearance > tol.clearance_m * config_.risk_release_factor &&
+              ttc > tol.time_to_contact_s * config_.risk_release_factor;
+  risk.imminent = clearance_in_front < 0.5 * tol.clearance_m;
+  return risk;
+}
 
-  const StickCommand held = counter_.held();
-  StickCommand desired = held;
-  CorrectionReason reason = CorrectionReason::kNone;
-  bool urgent = false;
-  bool new_risk_state = risk_active_;
-  double e = turnError(yaw_hat);
+void SyntheticPilot::startCommand(double e, const Tolerances& tol, Decision* d) const {
+  d->desired.forward_mps = profile_.cruise_speed_mps;
+  d->desired.yaw_rate_radps =
+      std::abs(e) > tol.heading_rad
+          ? signedClamp(profile_.turn_gain_per_s * e, config_.limits.max_yaw_rate_radps)
+          : 0.0;
+  d->reason = CorrectionReason::kStart;
+}
+
+void SyntheticPilot::headingCorrection(double e, const Tolerances& tol, Decision* d) const {
+  // Hold a turn towards the intent until it is about to arrive (released turn_lead_s early);
+  // otherwise re-deflect when the heading will be off by more than the tolerance.
   const double lead = profile_.turn_lead_s;
-  const double max_yaw = config_.limits.max_yaw_rate_radps;
-  const double yaw_db = profile_.dead_band.yaw_rate_radps;
+  const double omega = counter_.held().yaw_rate_radps;
+  const bool turning_towards = omega * e > 0.0 && std::abs(omega) > profile_.dead_band.yaw_rate_radps;
+  if (turning_towards) {
+    if (std::abs(e) <= std::abs(omega) * lead) {
+      d->desired.yaw_rate_radps = 0.0;
+      d->reason = d->reason == CorrectionReason::kNone ? CorrectionReason::kHeading : d->reason;
+    }
+  } else if (std::abs(e - omega * lead) > tol.heading_rad) {
+    d->desired.yaw_rate_radps =
+        std::abs(e) > tol.heading_rad
+            ? signedClamp(profile_.turn_gain_per_s * e, config_.limits.max_yaw_rate_radps)
+            : 0.0;
+    d->reason = d->reason == CorrectionReason::kNone ? CorrectionReason::kHeading : d->reason;
+  }
+}
 
+void SyntheticPilot::stallCorrection(const VehicleObservation& predicted, double yaw_hat,
+                                     Decision* d) {
+  if (stalls_in_a_row_ >= 2) {
+    blocked_heading_rad_ = yaw_hat;
+    blocked_until_s_ = predicted.stamp_s + config_.blocked_memory_s;
+  }
+  chooseIntent(predicted, yaw_hat, true);
+  const double e = turnError(yaw_hat);
+  const double max_yaw = config_.limits.max_yaw_rate_radps;
+  d->desired.forward_mps = profile_.cruise_speed_mps;
+  double yaw = signedClamp(profile_.turn_gain_per_s * e, max_yaw);
+  if (std::abs(yaw - counter_.held().yaw_rate_radps) <= profile_.dead_band.yaw_rate_radps) {
+    // Same stick as before and still stuck: a novice tries a clear turn.
+    yaw = std::copysign(0.5 * max_yaw, e);
+  }
+  d->desired.yaw_rate_radps = yaw;
+  d->reason = CorrectionReason::kStall;
+  d->risk_active = false;
+  d->evading = false;
+}
+
+void SyntheticPilot::steerAwayFromTrunk(const VehicleObservation& predicted, double yaw_hat,
+                                        const Tolerances& tol, const Risk& risk, Decision* d) {
+  // The heading that passes the trunk at its clearance tolerance, on the side away from it.
+  const PerceivedTree& tree = perceived_[static_cast<std::size_t>(risk.nearest_in_front)];
+  const double dx = tree.x_m - predicted.position_W.x();
+  const double dy = tree.y_m - predicted.position_W.y();
+  const double range = std::max(std::hypot(dx, dy), 1e-6);
+  const double bearing = std::atan2(dy, dx);
+  const double pass = std::asin(
+      std::min(1.0, (tree.radius_m + config_.vehicle_radius_m + tol.clearance_m) / range));
+  const double side = wrapAngle(bearing - risk.motion_heading_rad) > 0.0 ? -1.0 : 1.0;
+  intent_heading_rad_ = wrapAngle(bearing + side * pass);
+  has_intent_ = true;
+  const double e = turnError(yaw_hat);
+  d->desired.forward_mps = profile_.cautious_speed_mps;
+  d->desired.yaw_rate_radps =
+      signedClamp(profile_.turn_gain_per_s * e, config_.limits.max_yaw_rate_radps);
+  d->reason = CorrectionReason::kCollisionRisk;
+  d->urgent = true;
+  d->risk_active = true;
+  d->evading = true;
+  d->evading_tree = tree.index;
+}
+
+SyntheticPilot::Decision SyntheticPilot::decideGapChoosing(const VehicleObservation& predicted,
+                                                           double yaw_hat, const Tolerances& tol,
+                                                           const Risk& risk) {
+  Decision d;
+  d.desired = counter_.held();
+  d.risk_active = risk_active_;
+  double e = turnError(yaw_hat);
   if (!started_) {
-    desired.forward_mps = profile_.cruise_speed_mps;
-    desired.yaw_rate_radps =
-        std::abs(e) > heading_tol ? signedClamp(profile_.turn_gain_per_s * e, max_yaw) : 0.0;
-    reason = CorrectionReason::kStart;
-  } else if (risk_now && !risk_active_) {
+    startCommand(e, tol, &d);
+  } else if (risk.now && !risk_active_) {
     // Something is too close: slow down and aim for the best gap now.
     chooseIntent(predicted, yaw_hat, true);
     e = turnError(yaw_hat);
-    desired.forward_mps = profile_.cautious_speed_mps;
-    desired.yaw_rate_radps = signedClamp(profile_.turn_gain_per_s * e, max_yaw);
-    reason = CorrectionReason::kCollisionRisk;
-    urgent = true;
-    new_risk_state = true;
-  } else if (progressStalled(predicted, s)) {
-    if (stalls_in_a_row_ >= 2) {
-      blocked_heading_rad_ = yaw_hat;
-      blocked_until_s_ = predicted.stamp_s + config_.blocked_memory_s;
-    }
-    chooseIntent(predicted, yaw_hat, true);
-    e = turnError(yaw_hat);
-    desired.forward_mps = profile_.cruise_speed_mps;
-    double yaw = signedClamp(profile_.turn_gain_per_s * e, max_yaw);
-    if (std::abs(yaw - held.yaw_rate_radps) <= yaw_db) {
-      // Same stick as before and still stuck: a novice tries a clear turn.
-      yaw = std::copysign(0.5 * max_yaw, e);
-    }
-    desired.yaw_rate_radps = yaw;
-    reason = CorrectionReason::kStall;
-    new_risk_state = false;
+    d.desired.forward_mps = profile_.cautious_speed_mps;
+    d.desired.yaw_rate_radps =
+        signedClamp(profile_.turn_gain_per_s * e, config_.limits.max_yaw_rate_radps);
+    d.reason = CorrectionReason::kCollisionRisk;
+    d.urgent = true;
+    d.risk_active = true;
+  } else if (progressStalled(predicted, tol.scale)) {
+    stallCorrection(predicted, yaw_hat, &d);
   } else {
-    if (risk_active_ && risk_gone) {
-      desired.forward_mps = profile_.cruise_speed_mps;
-      reason = CorrectionReason::kRiskCleared;
-      new_risk_state = false;
+    if (risk_active_ && risk.gone) {
+      d.desired.forward_mps = profile_.cruise_speed_mps;
+      d.reason = CorrectionReason::kRiskCleared;
+      d.risk_active = false;
     }
-    // Heading: hold a turn towards the intent until it is about to arrive (released turn_lead_s
-    // early); otherwise re-deflect when the heading will be off by more than the tolerance.
-    const double omega = held.yaw_rate_radps;
-    const bool turning_towards = omega * e > 0.0 && std::abs(omega) > yaw_db;
-    if (turning_towards) {
-      if (std::abs(e) <= std::abs(omega) * lead) {
-        desired.yaw_rate_radps = 0.0;
-        reason = reason == CorrectionReason::kNone ? CorrectionReason::kHeading : reason;
-      }
-    } else if (std::abs(e - omega * lead) > heading_tol) {
-      desired.yaw_rate_radps =
-          std::abs(e) > heading_tol ? signedClamp(profile_.turn_gain_per_s * e, max_yaw) : 0.0;
-      reason = reason == CorrectionReason::kNone ? CorrectionReason::kHeading : reason;
-    }
+    headingCorrection(e, tol, &d);
   }
-  // Altitude, the same hold-and-release logic on the vertical stick.
-  {
-    const double ez = profile_.altitude_target_m - predicted.position_W.z();
-    const double vz = held.vertical_mps;
-    const bool towards = vz * ez > 0.0 && std::abs(vz) > profile_.dead_band.vertical_mps;
-    double wanted = desired.vertical_mps;
-    if (towards) {
-      if (std::abs(ez) <= std::abs(vz) * lead + 0.05) {
-        wanted = 0.0;
-      }
-    } else if (std::abs(ez) > profile_.altitude_tolerance_m * s) {
-      wanted = signedClamp(config_.vertical_gain_per_s * ez, config_.limits.max_vertical_mps);
-    } else if (std::abs(vz) > profile_.dead_band.vertical_mps) {
-      wanted = 0.0;  // climbing away from a good altitude
-    }
-    if (std::abs(wanted - desired.vertical_mps) > profile_.dead_band.vertical_mps) {
-      desired.vertical_mps = wanted;
-      reason = reason == CorrectionReason::kNone ? CorrectionReason::kAltitude : reason;
-    }
-  }
+  return d;
+}
 
-  if (reason == CorrectionReason::kNone || !counter_.exceedsDeadBand(desired, held)) {
-    risk_active_ = new_risk_state;  // nothing to change on the stick: it is satisfied
+SyntheticPilot::Decision SyntheticPilot::decideAssistive(const VehicleObservation& predicted,
+                                                         double yaw_hat, const Tolerances& tol,
+                                                         const Risk& risk) {
+  Decision d;
+  d.desired = counter_.held();
+  d.risk_active = risk_active_;
+  d.evading = evading_;
+  d.evading_tree = evading_tree_;
+  // Contact looks imminent with a trunk it is not already steering away from.
+  const bool new_imminent =
+      risk.imminent &&
+      (!evading_ ||
+       perceived_[static_cast<std::size_t>(risk.nearest_in_front)].index != evading_tree_);
+  if (!started_) {
+    startCommand(turnError(yaw_hat), tol, &d);
+  } else if ((risk.now && !risk_active_) || new_imminent) {
+    // Danger: slow down; keep the heading unless contact looks imminent.
+    if (risk.imminent) {
+      steerAwayFromTrunk(predicted, yaw_hat, tol, risk, &d);
+    } else {
+      d.desired.forward_mps = profile_.cautious_speed_mps;
+      d.reason = CorrectionReason::kCollisionRisk;
+      d.urgent = true;
+      d.risk_active = true;
+      headingCorrection(turnError(yaw_hat), tol, &d);
+    }
+  } else if (progressStalled(predicted, tol.scale)) {
+    stallCorrection(predicted, yaw_hat, &d);
+    detour_until_s_ = predicted.stamp_s + profile_.stall_window_s * tol.scale;
+  } else {
+    if (risk_active_ && risk.gone) {
+      d.desired.forward_mps = profile_.cruise_speed_mps;
+      d.reason = CorrectionReason::kRiskCleared;
+      d.risk_active = false;
+      d.evading = false;
+      if (predicted.stamp_s >= detour_until_s_) {
+        intent_heading_rad_ = freeSpaceHeading(predicted.position_W);
+      }
+    }
+    headingCorrection(turnError(yaw_hat), tol, &d);
+  }
+  return d;
+}
+
+void SyntheticPilot::holdAltitude(const VehicleObservation& predicted, const Tolerances& tol,
+                                  Decision* d) const {
+  // The same hold-and-release logic as the heading, on the vertical stick.
+  const double ez = profile_.altitude_target_m - predicted.position_W.z();
+  const double vz = counter_.held().vertical_mps;
+  const bool towards = vz * ez > 0.0 && std::abs(vz) > profile_.dead_band.vertical_mps;
+  double wanted = d->desired.vertical_mps;
+  if (towards) {
+    if (std::abs(ez) <= std::abs(vz) * profile_.turn_lead_s + 0.05) {
+      wanted = 0.0;
+    }
+  } else if (std::abs(ez) > profile_.altitude_tolerance_m * tol.scale) {
+    wanted = signedClamp(config_.vertical_gain_per_s * ez, config_.limits.max_vertical_mps);
+  } else if (std::abs(vz) > profile_.dead_band.vertical_mps) {
+    wanted = 0.0;  // climbing away from a good altitude
+  }
+  if (std::abs(wanted - d->desired.vertical_mps) > profile_.dead_band.vertical_mps) {
+    d->desired.vertical_mps = wanted;
+    d->reason = d->reason == CorrectionReason::kNone ? CorrectionReason::kAltitude : d->reason;
+  }
+}
+
+StickCommand SyntheticPilot::act(double t_s, const Decision& d) {
+  const StickCommand held = counter_.held();
+  if (d.reason == CorrectionReason::kNone || !counter_.exceedsDeadBand(d.desired, held)) {
+    risk_active_ = d.risk_active;  // nothing to change on the stick: it is satisfied
+    evading_ = d.evading;
+    evading_tree_ = d.evading_tree;
     started_ = true;
     return held;
   }
   // After an input the pilot waits to see its effect: its reaction time plus a settling pause,
   // or only the reaction time when it is frightened.
-  const double pause = profile_.reaction_time_s + (urgent ? 0.0 : config_.settle_time_s);
+  const double pause = profile_.reaction_time_s + (d.urgent ? 0.0 : config_.settle_time_s);
   if (started_ && t_s - last_input_time_s_ < pause) {
     return held;
   }
   // A human deflection is imprecise; a released axis springs back to exactly zero.
   StickCommand deflection = held;
-  if (desired.forward_mps != held.forward_mps) deflection.forward_mps = noisy(desired.forward_mps);
-  if (desired.yaw_rate_radps != held.yaw_rate_radps)
-    deflection.yaw_rate_radps = noisy(desired.yaw_rate_radps);
-  if (desired.vertical_mps != held.vertical_mps)
-    deflection.vertical_mps = noisy(desired.vertical_mps);
+  if (d.desired.forward_mps != held.forward_mps) {
+    deflection.forward_mps = noisy(d.desired.forward_mps);
+  }
+  if (d.desired.yaw_rate_radps != held.yaw_rate_radps) {
+    deflection.yaw_rate_radps = noisy(d.desired.yaw_rate_radps);
+  }
+  if (d.desired.vertical_mps != held.vertical_mps) {
+    deflection.vertical_mps = noisy(d.desired.vertical_mps);
+  }
   StickCommand clean;
   sanitizeCommand(deflection, config_.limits, &clean);
   if (counter_.observe(clean)) {
     last_input_time_s_ = t_s;
-    last_reason_ = reason;
+    last_reason_ = d.reason;
   }
-  risk_active_ = new_risk_state;
+  risk_active_ = d.risk_active;
+  evading_ = d.evading;
+  evading_tree_ = d.evading_tree;
   started_ = true;
   return counter_.held();
+}
+
+StickCommand SyntheticPilot::update(double t_s, const VehicleObservation& observation) {
+  if (!finite(observation) || !std::isfinite(t_s)) {
+    ++dropped_;
+    return counter_.held();
+  }
+  VehicleObservation obs;
+  if (!takeDelayedObservation(t_s, observation, &obs)) {
+    return counter_.held();
+  }
+  const double seen_yaw = obs.yaw_rad + profile_.heading_noise_rad * prng_.gaussian();
+  perceive(obs, seen_yaw);
+  updateOwnTrust(obs);
+
+  double yaw_hat = 0.0;
+  const VehicleObservation predicted = predictState(t_s, obs, seen_yaw, &yaw_hat);
+  const bool assistive = config_.style == PilotStyle::kAssistive;
+  if (!assistive) {
+    chooseIntent(predicted, yaw_hat, false);  // its gap, with hysteresis
+  } else if (!evading_ && predicted.stamp_s >= detour_until_s_) {
+    intent_heading_rad_ = freeSpaceHeading(predicted.position_W);  // the goal direction
+    has_intent_ = true;
+  }
+  // Tolerances tighten as the pilot's own trust falls (SPEC 4).
+  const Tolerances tol = tolerances();
+  const Risk risk = assessRisk(predicted, yaw_hat, tol);
+  Decision d = assistive ? decideAssistive(predicted, yaw_hat, tol, risk)
+                         : decideGapChoosing(predicted, yaw_hat, tol, risk);
+  holdAltitude(predicted, tol, &d);
+  return act(t_s, d);
 }
 
 OperatorInputSample SyntheticPilot::step(double t_s, const VehicleObservation& observation) {

@@ -7,7 +7,8 @@
 //     cmd_vel: {silence_timeout_s}
 //     keyboard: {forward_step_mps, yaw_rate_step_radps, vertical_step_mps,
 //                min_step_scale, max_step_scale}
-//     synthetic_pilot: {profiles_file, limits: {...}, camera_horizontal_fov_rad, ...,
+//     synthetic_pilot: {profiles_file, style: gap|assistive, limits: {...},
+//                       camera_horizontal_fov_rad, ..., trust_coupling, nominal_trust, ...,
 //                       trust: {<trustfly::trust `trust:` section>}}
 // The synthetic pilot's human.* trust parameters always come from its profile.
 #pragma once

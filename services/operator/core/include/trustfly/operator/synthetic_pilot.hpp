@@ -1,8 +1,8 @@
-// Synthetic FPV pilot (SPEC 4, issue 7 item 1): a model of a novice who flies the quadrotor
-// through the forest with a first-person view and a stick. It knows only what such a pilot knows:
-// the vehicle's motion and the trees inside the forward camera's view (90 deg, ~10 m), with
-// perception noise, seen after its reaction delay. It never reads the planner's state, the ESDF,
-// the system's trust estimate or which method is in use.
+// Synthetic FPV pilot (SPEC 4): a model of a novice who flies the quadrotor through the forest
+// with a first-person view and a stick. It knows only what such a pilot knows: the vehicle's
+// motion and the trees inside the forward camera's view (90 deg, ~10 m), with perception noise,
+// seen after its reaction delay. It never reads the planner's state, the ESDF, the system's trust
+// estimate or which method is in use.
 //
 // Behaviour (why it looks like a novice): it sets a stick command (full forward + some yaw) and
 // holds it while satisfied. It re-deflects (one *input*) only when
@@ -13,18 +13,30 @@
 //   - progress along x stalls over a window (from the second window in a row, the heading it
 //     has been pushing along counts as blocked for a while and it looks for another way),
 //   - the altitude drifts from where it wants to fly.
-// Its intent is a gap between visible trees towards the far end (x = world.length_m). After an
-// input it waits to see the effect (reaction time + a settling pause) before the next one.
+// After an input it waits to see the effect (reaction time + a settling pause) before the next.
 // Its own trust follows the MPD model (eqs. 16-19, trustfly::trust) fed with S and F computed on
-// the trees it perceives; its tolerances tighten as that trust falls.
+// the trees it perceives; its tolerances tighten as that trust falls (PilotConfig::trust_coupling
+// sets how strongly).
 //
-// Deterministic: same profile, seed and observation sequence -> same commands (own PRNG, no
-// clock). update() does not allocate after construction and never throws.
+// Two archetypes (PilotConfig::style) share all of the above and differ in their intent:
+//   - kGapChoosing: its intent is the best gap between visible trees towards the far end
+//     (x = world.length_m), re-chosen as it flies; at a collision risk it slows down and aims
+//     for the best gap at once. It plans its own way through the forest.
+//   - kAssistive: its intent is the goal direction (as with no trees: the centre pull and the
+//     edge margin). At a collision risk it slows down and keeps that heading; only when contact
+//     looks imminent (a trunk in front closer than half its clearance tolerance) it steers away
+//     from that trunk, and once the risk has cleared it returns to cruise and to the goal
+//     direction. It leaves the avoiding to the assistance. A stall still makes it turn towards a
+//     freer heading (for one stall window), as any pilot would.
+//
+// Deterministic: same profile, seed, config and observation sequence -> same commands (own
+// PRNG, no clock). update() does not allocate after construction and never throws.
 #pragma once
 
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "trustfly/common/distance_field.hpp"
@@ -72,8 +84,18 @@ class PerceivedForestField : public DistanceField {
   double max_distance_m_;
 };
 
+// The pilot archetype (see the file comment).
+enum class PilotStyle {
+  kGapChoosing,  // "gap": picks its own gap between the trees
+  kAssistive,    // "assistive": holds the goal direction, reacts only to danger
+};
+const char* toString(PilotStyle style);  // "gap" | "assistive"
+// Inverse of toString(PilotStyle); throws std::invalid_argument naming `name` otherwise.
+PilotStyle parsePilotStyle(const std::string& name);
+
 // Settings shared by all pilots (what the profiles do not vary).
 struct PilotConfig {
+  PilotStyle style{PilotStyle::kGapChoosing};
   CommandLimits limits{0.0, 2.0, 0.75, 0.75};  // the stick range it uses (planner's |omega|)
   double camera_horizontal_fov_rad{1.5707963267948966};  // 90 deg (sim camera)
   double camera_range_m{10.0};
@@ -107,8 +129,11 @@ struct PilotConfig {
   // turning on, not by reversing the stick (facing backwards, the shorter way flips with every
   // noisy look; a pilot that chose a direction keeps it).
   double turn_commit_rad{0.6};
-  // Tolerance scaling with own trust: s = clamp(T / nominal_trust, min, max); heading
-  // tolerance * s, clearance / s, time-to-contact / s, stall window * s.
+  // Tolerance scaling with own trust: s = clamp((T / nominal_trust)^trust_coupling, min, max);
+  // heading tolerance * s, clearance / s, time-to-contact / s, stall window * s, altitude
+  // tolerance * s. trust_coupling in [0, 10]: 1 = proportional, 0 = a trust-blind pilot (s = 1),
+  // > 1 = a pilot whose caution reacts more strongly to its trust.
+  double trust_coupling{1.0};
   double nominal_trust{0.75};
   double min_tolerance_scale{0.5};
   double max_tolerance_scale{1.25};
@@ -127,9 +152,14 @@ enum class CorrectionReason {
 };
 const char* toString(CorrectionReason reason);
 
+// The tolerance scale s of a pilot with own trust `trust` under `config` (see PilotConfig).
+// trust_coupling == 1 is evaluated as T / nominal_trust exactly (no pow).
+double trustToleranceScale(double trust, const PilotConfig& config);
+
 class SyntheticPilot {
  public:
-  // Throws ConfigError if the trust parameters are invalid (start-up only).
+  // Throws ConfigError if the trust parameters are invalid or trust_coupling is outside [0, 10]
+  // (start-up only).
   SyntheticPilot(const PilotProfile& profile, const ForestWorld& world, std::uint64_t seed,
                  const PilotConfig& config = PilotConfig{});
 
@@ -151,7 +181,9 @@ class SyntheticPilot {
   bool hasIntent() const { return has_intent_; }
   CorrectionReason lastReason() const { return last_reason_; }
   double lastInputTime() const { return last_input_time_s_; }
-  double toleranceScale() const;
+  double toleranceScale() const;  // trustToleranceScale(trust(), config)
+  PilotStyle style() const { return config_.style; }
+  bool evading() const { return evading_; }  // assistive: steering away from a trunk
   const std::vector<PerceivedTree>& perceivedTrees() const { return perceived_; }
   std::uint64_t droppedObservations() const { return dropped_; }
   const PilotProfile& profile() const { return profile_; }
@@ -167,18 +199,76 @@ class SyntheticPilot {
                           double speed_mps, double half_width_m) const;
 
  private:
+  // Tolerances at the current own trust.
+  struct Tolerances {
+    double scale{1.0};
+    double heading_rad{0.0};
+    double clearance_m{0.0};
+    double time_to_contact_s{0.0};
+  };
+  // Collision risk as it perceives it along the direction of motion.
+  struct Risk {
+    double motion_heading_rad{0.0};
+    bool now{false};   // clearance or time to contact below tolerance
+    bool gone{false};  // both above tolerance * risk_release_factor
+    // A trunk in front (within half the camera's view of the direction of motion) closer than
+    // half the clearance tolerance.
+    bool imminent{false};
+    int nearest_in_front{-1};  // index into perceived_ of the closest trunk in front
+  };
+  // What it wants on the stick after this look, and the state that goes with it (committed
+  // together with the input, or when nothing needs to change).
+  struct Decision {
+    StickCommand desired;
+    CorrectionReason reason{CorrectionReason::kNone};
+    bool urgent{false};  // frightened: no settling pause after the last input
+    bool risk_active{false};
+    bool evading{false};
+    int evading_tree{-1};  // ForestWorld index of the trunk it steers away from
+  };
+
   // Newest observation at least `delay_s` old; nullptr if none is.
   const VehicleObservation* delayedObservation(double t_s, double delay_s) const;
+  // Stores `observation` in the delay line; true (with *seen) when there is a new delayed
+  // observation to act on.
+  bool takeDelayedObservation(double t_s, const VehicleObservation& observation,
+                              VehicleObservation* seen);
+  // The seen state extrapolated over its reaction delay; *yaw_hat = its believed yaw then.
+  VehicleObservation predictState(double t_s, const VehicleObservation& obs, double seen_yaw_rad,
+                                  double* yaw_hat) const;
+  Tolerances tolerances() const;
+  Risk assessRisk(const VehicleObservation& predicted, double yaw_hat,
+                  const Tolerances& tol) const;
   // Heading error towards the intent from `yaw_rad`, measured the way the held turn goes when
   // that is at most turn_commit_rad longer than the shorter way.
   double turnError(double yaw_rad) const;
   void perceive(const VehicleObservation& obs, double perceived_yaw_rad);
   void removeOccluded();
   void updateOwnTrust(const VehicleObservation& obs);
+  // Goal direction from the centre pull (world yaw, |.| <= 0.5 rad).
+  double goalHeading(const Eigen::Vector3d& position_W) const;
+  // The heading it would choose with no trees: the goal direction, turned fully inwards
+  // (0.5 rad) once outside the edge margin.
+  double freeSpaceHeading(const Eigen::Vector3d& position_W) const;
   double scoreHeading(const VehicleObservation& obs, double perceived_yaw_rad, double heading_rad,
                       double needed_free_m) const;
   void chooseIntent(const VehicleObservation& obs, double perceived_yaw_rad, bool force);
   bool progressStalled(const VehicleObservation& obs, double tol_scale);
+
+  Decision decideGapChoosing(const VehicleObservation& predicted, double yaw_hat,
+                             const Tolerances& tol, const Risk& risk);
+  Decision decideAssistive(const VehicleObservation& predicted, double yaw_hat,
+                           const Tolerances& tol, const Risk& risk);
+  // Shared pieces of the decisions.
+  void startCommand(double e, const Tolerances& tol, Decision* d) const;
+  void headingCorrection(double e, const Tolerances& tol, Decision* d) const;
+  void stallCorrection(const VehicleObservation& predicted, double yaw_hat, Decision* d);
+  void steerAwayFromTrunk(const VehicleObservation& predicted, double yaw_hat,
+                          const Tolerances& tol, const Risk& risk, Decision* d);
+  void holdAltitude(const VehicleObservation& predicted, const Tolerances& tol,
+                    Decision* d) const;
+  // Turns the decision into a counted input (after the pause since the last one).
+  StickCommand act(double t_s, const Decision& d);
   double noisy(double value);
 
   PilotProfile profile_;
@@ -200,6 +290,9 @@ class SyntheticPilot {
   double intent_heading_rad_{0.0};
   bool has_intent_{false};
   bool risk_active_{false};
+  bool evading_{false};                  // assistive: intent is away from a trunk ...
+  int evading_tree_{-1};                 // ... this one (ForestWorld index)
+  double detour_until_s_{-1e300};        // assistive: holds the stall intent until then
   bool started_{false};
   CorrectionReason last_reason_{CorrectionReason::kNone};
   double last_input_time_s_{-1e300};
