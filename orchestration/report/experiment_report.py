@@ -1,16 +1,32 @@
 #!/usr/bin/python3
-"""Experiment report: our Table 3 beside the paper's, paired tests and figures (issue 8).
+"""Experiment report: our Table 3 beside the paper's, paired tests, diagnostics and figures.
 
     experiment_report.py OUT_DIR [--paper-table] [--planner-config PATH] [--max-pilots N]
                                  [--no-figures]
 
-Reads OUT_DIR/flights.csv (one row per flight) and the per-flight folders
-OUT_DIR/flights/<forest>_<method>_p<pilot>/{timeline.csv,forest.csv}; writes
-    OUT_DIR/table3.md               Table 3 layout (mean +- std over pilots), the paper's
-                                    Table 3, relative changes, paired differences, completion,
-                                    safety and planner timing
-    OUT_DIR/paired_differences.csv  one row per density x metric
-    OUT_DIR/figures/*.png           Fig. 5 (top-down), Fig. 6 (3-D), Fig. 4 (weights), trust
+Reads OUT_DIR/flights.csv (one row per flight, report_data.FLIGHT_COLUMNS) and the per-flight
+folders OUT_DIR/flights/<report_data.flightDirName(...)>/{timeline.csv,forest.csv}.
+
+A cell is one (pilot style, pilot trust coupling). Within a cell and density, the pair is a
+(pilot, seed) flown with both methods; every statistic compares trust-aware - trust-unaware
+over those pairs. With one cell the report has one set of tables; with several, one section
+per cell. Writes
+    OUT_DIR/table3.md               per cell: Table 3 layout (mean +- std over the flights),
+                                    ours beside the paper's Table 3 with relative changes,
+                                    paired differences (Student-t CI, bootstrap CI of the mean
+                                    difference and of the relative change, paired t, Wilcoxon),
+                                    diagnostics (trust factors, weights, optimiser, clearance,
+                                    intent distance; paired differences with bootstrap CI;
+                                    "trust decides" per density), completion, safety and planner
+                                    timing; with more than one coupling, the sensitivity of the
+                                    method effect to the coupling
+    OUT_DIR/paired_differences.csv  one row per cell x density x metric (PAIRED_CSV_METRICS)
+    OUT_DIR/diagnostics.csv         one row per cell x density x method: mean and std of each
+                                    diagnostic over the flights
+    OUT_DIR/figures/*.png           Fig. 5 (trajectories_<forest>), Fig. 6 (trajectory_3d_<forest>),
+                                    trust_over_time_<forest> (suffixed _<style>_c<coupling>
+                                    when there are several cells), Fig. 4 (weight_curves) and,
+                                    with more than one coupling, sensitivity_<metric>
 --paper-table also prints the ours-vs-paper comparison (Markdown) to stdout, for the README.
 Missing timelines or forests skip the figures that need them (noted in table3.md).
 Exit codes: 0 written; 2 no flights or unreadable inputs (message on stderr).
@@ -36,8 +52,39 @@ TABLE3_METRICS = [
     ("num_inputs", "Num. Inputs", ".1f"),
     ("avg_trust", "Avg. Trust", ".3f"),
 ]
-# Paired tests also cover the minimum clearance (safety, SPEC 5).
+# The paired-differences table also covers the minimum clearance (safety, SPEC 5).
 PAIRED_METRICS = TABLE3_METRICS + [("min_clearance_m", "Min. clearance (m)", ".3f")]
+# paired_differences.csv: the above and the diagnostics that get a paired difference.
+PAIRED_CSV_METRICS = PAIRED_METRICS + [
+    ("avg_clearance_m", "Avg. clearance (m)", ".3f"),
+    ("avg_intent_distance_m", "Intent distance (m)", ".3f"),
+]
+METRIC_INFO = {key: (header, spec) for key, header, spec in PAIRED_CSV_METRICS}
+
+# Diagnostics table: (key, row header, format), in rd.DIAGNOSTIC_COLUMNS order.
+DIAGNOSTICS = [
+    ("avg_pilot_trust", "Pilot's own trust", ".3f"),
+    ("avg_safety", "Safety factor S", ".3f"),
+    ("avg_visibility", "Visibility factor F", ".3f"),
+    ("avg_performance", "Performance factor P", ".3f"),
+    ("avg_capability", "Capability factor C", ".3f"),
+    ("avg_lambda_t", "λ_t", ".2f"),
+    ("avg_lambda_o", "λ_o", ".0f"),
+    ("lambda_o_coverage", "λ_o coverage (p95 − p5) / Λ_o", ".3f"),
+    ("avg_safety_distance_m", "Obstacle threshold Ξ_thr (m)", ".3f"),
+    ("avg_trust_spread", "Trust spread among candidates", ".4f"),
+    ("trust_decided_share", "Trust-decided share of cycles", ".3f"),
+    ("obstacle_active_share", "Obstacle penalty active share", ".3f"),
+    ("avg_clearance_m", "Avg. clearance (m)", ".3f"),
+    ("clearance_p10_m", "Clearance p10 (m)", ".3f"),
+    ("avg_intent_distance_m", "Intent distance (m)", ".3f"),
+]
+# Paired differences with bootstrap CI in the diagnostics section.
+DIAGNOSTIC_PAIRED = ["avg_trust", "avg_clearance_m", "avg_intent_distance_m", "duration_s",
+                     "num_inputs"]
+# Sensitivity of the method effect to the pilot's trust coupling.
+SENSITIVITY_METRICS = ["num_inputs", "duration_s", "avg_trust", "jerk_integral",
+                       "avg_clearance_m"]
 
 # Zhuang et al., "Enhancing Human-Machine Collaboration: A Trust-Aware Trajectory Planning
 # Framework for Assistive Aerial Teleoperation", Machines 2025, 13, 876, sec. 6.2, Table 3
@@ -95,6 +142,18 @@ def fmtP(p):
     return text + (" *" if p < 0.05 else "")
 
 
+def fmtInterval(low, high, spec):
+    if not (math.isfinite(low) and math.isfinite(high)):
+        return "n/a"
+    return f"[{format(low, spec)}, {format(high, spec)}]"
+
+
+def fmtPctInterval(low, high):
+    if not (math.isfinite(low) and math.isfinite(high)):
+        return "n/a"
+    return f"[{low:+.1f} %, {high:+.1f} %]"
+
+
 def relChange(aware, unaware):
     if not (math.isfinite(aware) and math.isfinite(unaware)) or unaware == 0.0:
         return math.nan
@@ -105,41 +164,94 @@ def fmtPct(pct):
     return "n/a" if not math.isfinite(pct) else f"{pct:+.1f} %"
 
 
-class Experiment:
-    """flights.csv indexed by density, method and pilot."""
+def diffSpec(key):
+    """Number format of a paired difference of metric key."""
+    spec = METRIC_INFO[key][1]
+    return ".2f" if key == "num_inputs" else spec
 
-    def __init__(self, rows):
-        self.notes = []
-        self.by_key = {}
-        for row in rows:
-            if row["method"] not in rd.METHODS:
-                self.notes.append(f"ignored flight with unknown method '{row['method']}'")
-                continue
-            key = (row["forest"], row["method"], row["pilot"])
-            if key in self.by_key:
-                self.notes.append(f"duplicate flight {rd.flightDirName(*key)}: kept the last row")
-            self.by_key[key] = row
-        present = {k[0] for k in self.by_key}
+
+# ---- the experiment ----------------------------------------------------------------------
+
+
+class CellView:
+    """The flights of one (pilot style, trust coupling) cell, keyed (forest, method, pilot,
+    seed). A subject is a (pilot, seed): one pilot in one seeded forest."""
+
+    def __init__(self, style, coupling, by_key):
+        self.style = style
+        self.coupling = coupling
+        self.by_key = by_key
+        present = {k[0] for k in by_key}
         self.forests = [f for f in rd.FORESTS if f in present] + sorted(present -
                                                                         set(rd.FORESTS))
 
+    @property
+    def label(self):
+        return f"pilot style {self.style}, trust coupling {rd.formatCoupling(self.coupling)}"
+
+    @property
+    def tag(self):
+        return f"{self.style}_c{rd.formatCoupling(self.coupling)}"
+
     def flights(self, forest, method):
-        return [r for (f, m, _), r in sorted(self.by_key.items()) if f == forest and m == method]
+        return [r for (f, m, _, _), r in sorted(self.by_key.items())
+                if f == forest and m == method]
 
-    def pilots(self, forest):
-        return sorted({p for (f, _, p) in self.by_key if f == forest})
+    def subjects(self, forest):
+        return sorted({(p, s) for (f, _, p, s) in self.by_key if f == forest})
 
-    def pairedPilots(self, forest):
-        return [p for p in self.pilots(forest)
-                if all((forest, m, p) in self.by_key for m in rd.METHODS)]
+    def pairedSubjects(self, forest):
+        return [subj for subj in self.subjects(forest)
+                if all((forest, m) + subj in self.by_key for m in rd.METHODS)]
+
+    def row(self, forest, method, subject):
+        return self.by_key.get((forest, method) + tuple(subject))
 
     def cell(self, forest, method, key):
         return rs.meanStd([r[key] for r in self.flights(forest, method)])
 
 
+def _styleOrder(style):
+    return (rd.PILOT_STYLES.index(style) if style in rd.PILOT_STYLES else len(rd.PILOT_STYLES),
+            style)
+
+
+class Experiment:
+    """flights.csv split into cells (pilot style, trust coupling), each a CellView."""
+
+    def __init__(self, rows):
+        self.notes = []
+        self.by_key = {}  # (style, coupling, forest, method, pilot, seed) -> row
+        for row in rows:
+            if row["method"] not in rd.METHODS:
+                self.notes.append(f"ignored flight with unknown method '{row['method']}'")
+                continue
+            key = (row["pilot_style"], float(row["pilot_trust_coupling"]), row["forest"],
+                   row["method"], row["pilot"], row["seed"])
+            if key in self.by_key:
+                self.notes.append(f"duplicate flight {rd.flightDirNameOf(row)}: kept the last row")
+            self.by_key[key] = row
+        cells = {}
+        for (style, coupling, *rest), row in self.by_key.items():
+            cells.setdefault((style, coupling), {})[tuple(rest)] = row
+        order = sorted(cells, key=lambda c: (_styleOrder(c[0]), c[1]))
+        self.cells = [CellView(style, coupling, cells[(style, coupling)])
+                      for style, coupling in order]
+        self.styles = sorted({c.style for c in self.cells}, key=_styleOrder)
+        self.couplings = sorted({c.coupling for c in self.cells})
+        self.forests = [f for f in rd.FORESTS if any(f in c.forests for c in self.cells)]
+        self.forests += sorted({f for c in self.cells for f in c.forests} - set(self.forests))
+
+    def rows(self):
+        return list(self.by_key.values())
+
+
 def densityTitle(forest):
     count = rd.TREE_COUNTS.get(forest)
     return f"{forest.capitalize()} ({count} trees)" if count else forest.capitalize()
+
+
+# ---- Table 3 -----------------------------------------------------------------------------
 
 
 def table3Lines(forests, cells):
@@ -157,9 +269,9 @@ def table3Lines(forests, cells):
     return lines
 
 
-def oursTable(exp):
-    return table3Lines(exp.forests, lambda forest, method: [
-        fmtMeanStd(*exp.cell(forest, method, key)[:2], spec) for key, _, spec in TABLE3_METRICS
+def oursTable(view):
+    return table3Lines(view.forests, lambda forest, method: [
+        fmtMeanStd(*view.cell(forest, method, key)[:2], spec) for key, _, spec in TABLE3_METRICS
     ])
 
 
@@ -170,17 +282,17 @@ def paperTable():
     ])
 
 
-def comparisonTables(exp):
+def comparisonTables(view):
     """Per density: rows = metrics, columns = ours (both methods, change) | paper (same)."""
     lines = []
-    for forest in exp.forests:
+    for forest in view.forests:
         paper = PAPER_TABLE3.get(forest)
         lines += [f"**{densityTitle(forest)}**", "",
                   "| Metric | Ours: unaware | Ours: aware | Ours: change | Paper: unaware | "
                   "Paper: aware | Paper: change |", "|---|---|---|---|---|---|---|"]
         for key, header, spec in TABLE3_METRICS:
-            mu, su, _ = exp.cell(forest, "trust-unaware", key)
-            ma, sa, _ = exp.cell(forest, "trust-aware", key)
+            mu, su, _ = view.cell(forest, "trust-unaware", key)
+            ma, sa, _ = view.cell(forest, "trust-aware", key)
             row = [header, fmtMeanStd(mu, su, spec), fmtMeanStd(ma, sa, spec),
                    fmtPct(relChange(ma, mu))]
             if paper:
@@ -194,59 +306,159 @@ def comparisonTables(exp):
     return lines
 
 
+# ---- paired differences ------------------------------------------------------------------
+
+
 def pairedResults(exp):
-    results = []
-    for forest in exp.forests:
-        pilots = exp.pairedPilots(forest)
-        for key, header, spec in PAIRED_METRICS:
-            aware = [exp.by_key[(forest, "trust-aware", p)][key] for p in pilots]
-            unaware = [exp.by_key[(forest, "trust-unaware", p)][key] for p in pilots]
-            res = rs.pairedSummary(aware, unaware)
-            res.update({"forest": forest, "metric": key, "header": header, "spec": spec,
-                        "relative_change_pct": relChange(res["mean_aware"],
-                                                         res["mean_unaware"])})
-            results.append(res)
+    """Paired summaries for every cell x density x PAIRED_CSV_METRICS entry; the pairs are the
+    cell's (pilot, seed) flown with both methods. Returns {(style, coupling, forest, metric):
+    result dict} in report order."""
+    results = {}
+    for view in exp.cells:
+        for forest in view.forests:
+            subjects = view.pairedSubjects(forest)
+            for key, header, spec in PAIRED_CSV_METRICS:
+                aware = [view.row(forest, "trust-aware", s)[key] for s in subjects]
+                unaware = [view.row(forest, "trust-unaware", s)[key] for s in subjects]
+                res = rs.pairedSummary(aware, unaware)
+                res.update({"pilot_style": view.style, "pilot_trust_coupling": view.coupling,
+                            "forest": forest, "metric": key, "header": header, "spec": spec,
+                            "relative_change_pct": relChange(res["mean_aware"],
+                                                             res["mean_unaware"])})
+                results[(view.style, view.coupling, forest, key)] = res
     return results
 
 
-def pairedMarkdown(results):
-    lines = ["| Density | Metric | n | Mean diff (aware − unaware) | 95 % CI | t | p (paired t) | "
-             "W | p (Wilcoxon) |", "|---|---|---|---|---|---|---|---|---|"]
-    for r in results:
-        spec = r["spec"] if r["metric"] != "num_inputs" else ".2f"
-        ci = (f"[{fmtNum(r['ci_low'], spec)}, {fmtNum(r['ci_high'], spec)}]"
-              if math.isfinite(r["ci_low"]) else "n/a")
+def cellResults(results, view, metrics):
+    return [results[(view.style, view.coupling, forest, key)] for forest in view.forests
+            for key in metrics]
+
+
+def pairedMarkdown(rows):
+    lines = ["| Density | Metric | n | Mean diff (aware − unaware) | 95 % CI (t) | "
+             "95 % CI (bootstrap) | Rel. change | Rel. change 95 % CI (bootstrap) | t | "
+             "p (paired t) | W | p (Wilcoxon) |", "|---" * 12 + "|"]
+    for r in rows:
+        spec = diffSpec(r["metric"])
         lines.append(
-            f"| {r['forest']} | {r['header']} | {r['n']} | {fmtNum(r['mean_diff'], spec)} | {ci} "
-            f"| {fmtNum(r['t'], '.3f')} | {fmtP(r['t_p'])} | {fmtNum(r['wilcoxon_w'], 'g')} | "
+            f"| {r['forest']} | {r['header']} | {r['n']} | {fmtNum(r['mean_diff'], spec)} | "
+            f"{fmtInterval(r['ci_low'], r['ci_high'], spec)} | "
+            f"{fmtInterval(r['boot_low'], r['boot_high'], spec)} | "
+            f"{fmtPct(r['relative_change_pct'])} | "
+            f"{fmtPctInterval(r['boot_rel_low_pct'], r['boot_rel_high_pct'])} | "
+            f"{fmtNum(r['t'], '.3f')} | {fmtP(r['t_p'])} | {fmtNum(r['wilcoxon_w'], 'g')} | "
             f"{fmtP(r['wilcoxon_p'])} |")
     return lines
 
 
+PAIRED_CSV_COLUMNS = [
+    "pilot_style", "pilot_trust_coupling", "forest", "metric", "n", "mean_unaware", "mean_aware",
+    "mean_diff", "ci95_low", "ci95_high", "boot_ci95_low", "boot_ci95_high",
+    "relative_change_pct", "boot_rel_ci95_low_pct", "boot_rel_ci95_high_pct", "t_stat",
+    "t_pvalue", "wilcoxon_w", "wilcoxon_pvalue", "wilcoxon_method"
+]
+_PAIRED_CSV_SOURCE = {"ci95_low": "ci_low", "ci95_high": "ci_high", "boot_ci95_low": "boot_low",
+                      "boot_ci95_high": "boot_high", "boot_rel_ci95_low_pct": "boot_rel_low_pct",
+                      "boot_rel_ci95_high_pct": "boot_rel_high_pct", "t_stat": "t",
+                      "t_pvalue": "t_p", "wilcoxon_pvalue": "wilcoxon_p"}
+
+
+def _csvValue(v):
+    return f"{v:.10g}" if isinstance(v, float) else v
+
+
 def writePairedCsv(path, results):
-    columns = ["forest", "metric", "n", "mean_unaware", "mean_aware", "mean_diff", "ci95_low",
-               "ci95_high", "relative_change_pct", "t_stat", "t_pvalue", "wilcoxon_w",
-               "wilcoxon_pvalue", "wilcoxon_method"]
-    source = {"ci95_low": "ci_low", "ci95_high": "ci_high", "t_stat": "t", "t_pvalue": "t_p",
-              "wilcoxon_pvalue": "wilcoxon_p"}
     with open(path, "w", newline="") as f:
         writer = csv.writer(f)
-        writer.writerow(columns)
-        for r in results:
-            row = []
-            for c in columns:
-                v = r[source.get(c, c)]
-                row.append(f"{v:.10g}" if isinstance(v, float) else v)
-            writer.writerow(row)
+        writer.writerow(PAIRED_CSV_COLUMNS)
+        for r in results.values():
+            writer.writerow([_csvValue(r[_PAIRED_CSV_SOURCE.get(c, c)])
+                             for c in PAIRED_CSV_COLUMNS])
 
 
-def safetyMarkdown(exp):
+# ---- diagnostics -------------------------------------------------------------------------
+
+
+def diagnosticsMarkdown(view, results):
+    columns = [(forest, method) for forest in view.forests for method in rd.METHODS]
+    short = {"trust-unaware": "unaware", "trust-aware": "aware"}
+    lines = ["| Diagnostic | " + " | ".join(f"{f}: {short[m]}" for f, m in columns) + " |",
+             "|---" * (len(columns) + 1) + "|",
+             "| Flights | " + " | ".join(str(len(view.flights(f, m))) for f, m in columns) +
+             " |"]
+    for key, header, spec in DIAGNOSTICS:
+        lines.append(f"| {header} | " + " | ".join(
+            fmtMeanStd(*view.cell(f, m, key)[:2], spec) for f, m in columns) + " |")
+    lines += ["", "Paired differences (per (pilot, seed): trust-aware − trust-unaware), "
+              "percentile bootstrap 95 % CIs:", "",
+              "| Density | Metric | n | Mean diff | 95 % CI (bootstrap) | Rel. change | "
+              "Rel. change 95 % CI (bootstrap) |", "|---|---|---|---|---|---|---|"]
+    for r in cellResults(results, view, DIAGNOSTIC_PAIRED):
+        spec = diffSpec(r["metric"])
+        lines.append(
+            f"| {r['forest']} | {r['header']} | {r['n']} | {fmtNum(r['mean_diff'], spec)} | "
+            f"{fmtInterval(r['boot_low'], r['boot_high'], spec)} | "
+            f"{fmtPct(r['relative_change_pct'])} | "
+            f"{fmtPctInterval(r['boot_rel_low_pct'], r['boot_rel_high_pct'])} |")
+    lines += ["", "Trust decides (trust-aware flights):", ""]
+    lines += trustDecidesLines(view)
+    return lines
+
+
+def trustDecidesLines(view):
+    """Per density: trust_decided_share of the trust-aware flights (mean, min-max) and the mean
+    lambda_o_coverage."""
+    lines = []
+    for forest in view.forests:
+        flights = view.flights(forest, "trust-aware")
+        shares = [r["trust_decided_share"] for r in flights
+                  if math.isfinite(r["trust_decided_share"])]
+        coverage = rs.meanStd([r["lambda_o_coverage"] for r in flights])[0]
+        if shares:
+            mean_pct = 100.0 * statistics.fmean(shares)
+            text = (f"trust decided the selected candidate in {mean_pct:.1f} % of the planning "
+                    f"cycles (mean of {len(shares)} flights; min {100.0 * min(shares):.1f} %, "
+                    f"max {100.0 * max(shares):.1f} %)")
+        elif flights:
+            text = "trust_decided_share not recorded"
+        else:
+            text = "no trust-aware flights"
+        cov = (f"λ_o coverage {coverage:.3f} of Λ_o (mean)" if math.isfinite(coverage) else
+               "λ_o coverage not recorded")
+        lines.append(f"- **{forest}**: {text}; {cov}.")
+    return lines
+
+
+DIAGNOSTICS_CSV_COLUMNS = (["pilot_style", "pilot_trust_coupling", "forest", "method", "flights"] +
+                           [f"{key}_{stat}" for key, _, _ in DIAGNOSTICS
+                            for stat in ("mean", "std")])
+
+
+def writeDiagnosticsCsv(path, exp):
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(DIAGNOSTICS_CSV_COLUMNS)
+        for view in exp.cells:
+            for forest in view.forests:
+                for method in rd.METHODS:
+                    row = [view.style, _csvValue(view.coupling), forest, method,
+                           len(view.flights(forest, method))]
+                    for key, _, _ in DIAGNOSTICS:
+                        mean, std, _ = view.cell(forest, method, key)
+                        row += [_csvValue(mean), _csvValue(std)]
+                    writer.writerow(row)
+
+
+# ---- safety ------------------------------------------------------------------------------
+
+
+def safetyMarkdown(view):
     lines = ["| Density | Method | Flights | Goal reached | Collisions (total) | Flights with "
              "collisions | Min. clearance (m): min / mean | Planner cycle p50 (ms): median | "
              "Planner cycle p99 (ms): max |", "|---|---|---|---|---|---|---|---|---|"]
-    for forest in exp.forests:
+    for forest in view.forests:
         for method in rd.METHODS:
-            fl = exp.flights(forest, method)
+            fl = view.flights(forest, method)
             if not fl:
                 continue
             clear = [r["min_clearance_m"] for r in fl if math.isfinite(r["min_clearance_m"])]
@@ -265,16 +477,150 @@ def safetyMarkdown(exp):
     return lines
 
 
+# ---- sensitivity to the trust coupling ---------------------------------------------------
+
+
+def sensitivitySeries(exp, results, key):
+    """[(style, forest, [(coupling, result), ...])] for metric key, in report order."""
+    series = []
+    for style in exp.styles:
+        for forest in exp.forests:
+            points = [(c, results[(style, c, forest, key)]) for c in exp.couplings
+                      if (style, c, forest, key) in results]
+            if points:
+                series.append((style, forest, points))
+    return series
+
+
+def sensitivityMarkdown(exp, results):
+    lines = ["Method effect = mean paired difference trust-aware − trust-unaware over the "
+             "(pilot, seed) pairs of each cell, with its percentile bootstrap 95 % CI; n = pairs. "
+             "The numbers are also in paired_differences.csv.", ""]
+    heads = [f"coupling {rd.formatCoupling(c)}" for c in exp.couplings]
+    for key in SENSITIVITY_METRICS:
+        header = METRIC_INFO[key][0]
+        spec = diffSpec(key)
+        lines += [f"**{header}**", "", "| Pilot style | Density | " + " | ".join(heads) + " |",
+                  "|---" * (len(heads) + 2) + "|"]
+        for style, forest, points in sensitivitySeries(exp, results, key):
+            by_c = dict(points)
+            cells = []
+            for c in exp.couplings:
+                r = by_c.get(c)
+                if r is None:
+                    cells.append("–")
+                else:
+                    cells.append(f"{fmtNum(r['mean_diff'], spec)} "
+                                 f"{fmtInterval(r['boot_low'], r['boot_high'], spec)} "
+                                 f"(n {r['n']})")
+            lines.append(f"| {style} | {forest} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return lines
+
+
 # ---- figures -----------------------------------------------------------------------------
 
 
-def seedOf(exp, forest, pilot):
-    row = exp.by_key.get((forest, "trust-aware", pilot)) or exp.by_key.get(
-        (forest, "trust-unaware", pilot))
-    return row["seed"] if row else "?"
+def subjectText(subject):
+    return f"{subject[0]}/{subject[1]}"
 
 
-def makeFigures(exp, out_dir, planner_config, max_pilots):
+def makeTrajectoryFigures(view, out_dir, fig_dir, max_pilots, suffix, written, notes):
+    import report_figures as rf
+
+    prefix = f"{view.label}: " if suffix else ""
+    flights_dir = os.path.join(out_dir, "flights")
+    for forest in view.forests:
+        timelines, trees, missing = {}, {}, []
+        for subject in view.subjects(forest):
+            for method in rd.METHODS:
+                row = view.row(forest, method, subject)
+                if row is None:
+                    continue
+                folder = rd.findFlightDir(flights_dir, row)
+                tl = rd.loadTimeline(os.path.join(folder, "timeline.csv"))
+                if tl is None or tl["t_s"].size == 0:
+                    missing.append(rd.flightDirNameOf(row))
+                else:
+                    timelines[(method, subject)] = tl
+                if trees.get(subject) is None:
+                    trees[subject] = rd.loadForest(os.path.join(folder, "forest.csv"))
+        flown = sorted({s for (_, s) in timelines})
+        if not flown:
+            notes.append(f"{prefix}{forest}: no timelines at all ({len(missing)} flights): "
+                         "trajectory and trust figures skipped")
+            continue
+        if missing:
+            notes.append(f"{prefix}{forest}: no timeline for {len(missing)} flight(s): "
+                         f"{', '.join(missing[:6])}{' ...' if len(missing) > 6 else ''}")
+        no_forest = [subjectText(s) for s in flown if trees.get(s) is None]
+        if no_forest:
+            notes.append(f"{prefix}{forest}: no forest.csv for pilot/seed {', '.join(no_forest)}: "
+                         "trees not drawn")
+
+        def flightsOf(subjects):
+            return [(m, s[0], timelines[(m, s)]) for s in subjects for m in rd.METHODS
+                    if (m, s) in timelines]
+
+        first = trees.get(flown[0])
+        forests_equal = first is not None and all(
+            trees.get(s) is not None and trees[s].shape == first.shape and
+            (trees[s] == first).all() for s in flown)
+        if forests_equal and len(flown) > 1:
+            panels = [(f"all {len(flown)} pilot/seed pairs (they share one forest)", first,
+                       flightsOf(flown))]
+            shown = f"all {len(flown)} pilot/seed pairs in one panel (identical forests)"
+        else:
+            chosen = flown[:max_pilots]
+            panels = [(f"pilot {s[0]}, seed {s[1]}", trees.get(s), flightsOf([s])) for s in chosen]
+            shown = (f"pilot/seed {', '.join(subjectText(s) for s in chosen)} of {len(flown)}, "
+                     "one panel each (every pair has its own seeded forest)")
+        name = f"trajectories_{forest}{suffix}.png"
+        rf.plotTrajectories(os.path.join(fig_dir, name), forest, panels)
+        written.append(os.path.join(fig_dir, name))
+        notes.append(f"{name}: {prefix}{shown}")
+
+        subject3d = next((s for s in flown if all((m, s) in timelines for m in rd.METHODS)),
+                         flown[0])
+        name = f"trajectory_3d_{forest}{suffix}.png"
+        rf.plot3d(os.path.join(fig_dir, name),
+                  f"{densityTitle(forest)}, pilot {subject3d[0]}, seed {subject3d[1]}"
+                  f"{', ' + view.label if suffix else ''}: trust-aware vs trust-unaware",
+                  trees.get(subject3d), flightsOf([subject3d]))
+        written.append(os.path.join(fig_dir, name))
+        notes.append(f"{name}: {prefix}pilot {subject3d[0]}, seed {subject3d[1]}")
+
+        series = {m: [timelines[(m, s)] for s in flown if (m, s) in timelines]
+                  for m in rd.METHODS}
+        name = f"trust_over_time_{forest}{suffix}.png"
+        rf.plotTrustOverTime(os.path.join(fig_dir, name), forest, series)
+        written.append(os.path.join(fig_dir, name))
+        notes.append(f"{name}: {prefix}" + ", ".join(
+            f"{m} n = {len(series[m])}" for m in rd.METHODS))
+
+
+def makeSensitivityFigures(exp, results, fig_dir, written, notes):
+    import report_figures as rf
+
+    for key in SENSITIVITY_METRICS:
+        lines = []
+        for style, forest, points in sensitivitySeries(exp, results, key):
+            label = forest if len(exp.styles) == 1 else f"{forest}, {style}"
+            lines.append({"label": label, "forest": forest, "style": style,
+                          "x": [c for c, _ in points],
+                          "y": [r["mean_diff"] for _, r in points],
+                          "low": [r["boot_low"] for _, r in points],
+                          "high": [r["boot_high"] for _, r in points]})
+        name = f"sensitivity_{key}.png"
+        rf.plotSensitivity(os.path.join(fig_dir, name), METRIC_INFO[key][0], lines,
+                           exp.styles)
+        written.append(os.path.join(fig_dir, name))
+        notes.append(f"{name}: method effect on {METRIC_INFO[key][0]} against the trust "
+                     f"coupling ({', '.join(rd.formatCoupling(c) for c in exp.couplings)}), "
+                     "bootstrap 95 % CI")
+
+
+def makeFigures(exp, results, out_dir, planner_config, max_pilots):
     """Writes the figures; returns (written paths, notes)."""
     import report_figures as rf  # matplotlib is imported only when figures are made
 
@@ -288,103 +634,74 @@ def makeFigures(exp, out_dir, planner_config, max_pilots):
     written.append(path)
     notes.append(f"weight_curves.png: parameters from {source}")
 
-    for forest in exp.forests:
-        timelines, trees, missing = {}, {}, []
-        for pilot in exp.pilots(forest):
-            for method in rd.METHODS:
-                if (forest, method, pilot) not in exp.by_key:
-                    continue
-                folder = os.path.join(out_dir, "flights", rd.flightDirName(forest, method, pilot))
-                tl = rd.loadTimeline(os.path.join(folder, "timeline.csv"))
-                if tl is None or tl["t_s"].size == 0:
-                    missing.append(rd.flightDirName(forest, method, pilot))
-                else:
-                    timelines[(method, pilot)] = tl
-                if pilot not in trees or trees[pilot] is None:
-                    trees[pilot] = rd.loadForest(os.path.join(folder, "forest.csv"))
-        if missing:
-            notes.append(f"{forest}: no timeline for {len(missing)} flight(s): "
-                         f"{', '.join(missing[:6])}{' ...' if len(missing) > 6 else ''}")
-        flown = sorted({p for (_, p) in timelines})
-        if not flown:
-            notes.append(f"{forest}: no timelines at all: trajectory and trust figures skipped")
-            continue
-        no_forest = [p for p in flown if trees.get(p) is None]
-        if no_forest:
-            notes.append(f"{forest}: no forest.csv for pilot(s) {no_forest}: trees not drawn")
-
-        def flightsOf(pilots):
-            return [(m, p, timelines[(m, p)]) for p in pilots for m in rd.METHODS
-                    if (m, p) in timelines]
-
-        forests_equal = all(
-            trees.get(p) is not None and trees.get(flown[0]) is not None and
-            trees[p].shape == trees[flown[0]].shape and (trees[p] == trees[flown[0]]).all()
-            for p in flown)
-        if forests_equal and len(flown) > 1:
-            panels = [(f"all {len(flown)} pilots (they share one forest)", trees[flown[0]],
-                       flightsOf(flown))]
-            shown = f"all {len(flown)} pilots in one panel (identical forests)"
-        else:
-            chosen = flown[:max_pilots]
-            panels = [(f"pilot {p} (seed {seedOf(exp, forest, p)})", trees.get(p),
-                       flightsOf([p])) for p in chosen]
-            shown = (f"pilots {', '.join(map(str, chosen))} of {len(flown)}, one panel each "
-                     "(every pilot has its own seeded forest)")
-        path = os.path.join(fig_dir, f"trajectories_{forest}.png")
-        rf.plotTrajectories(path, forest, panels)
-        written.append(path)
-        notes.append(f"trajectories_{forest}.png: {shown}")
-
-        pilot3d = next((p for p in flown if all((m, p) in timelines for m in rd.METHODS)),
-                       flown[0])
-        path = os.path.join(fig_dir, f"trajectory_3d_{forest}.png")
-        rf.plot3d(path, f"{densityTitle(forest)}, pilot {pilot3d}: trust-aware vs trust-unaware",
-                  trees.get(pilot3d), flightsOf([pilot3d]))
-        written.append(path)
-        notes.append(f"trajectory_3d_{forest}.png: pilot {pilot3d}")
-
-        series = {m: [timelines[(m, p)] for p in flown if (m, p) in timelines]
-                  for m in rd.METHODS}
-        path = os.path.join(fig_dir, f"trust_over_time_{forest}.png")
-        rf.plotTrustOverTime(path, forest, series)
-        written.append(path)
-        notes.append(f"trust_over_time_{forest}.png: " + ", ".join(
-            f"{m} n = {len(series[m])}" for m in rd.METHODS))
+    several = len(exp.cells) > 1
+    for view in exp.cells:
+        makeTrajectoryFigures(view, out_dir, fig_dir, max_pilots,
+                              f"_{view.tag}" if several else "", written, notes)
+    if len(exp.couplings) > 1:
+        makeSensitivityFigures(exp, results, fig_dir, written, notes)
     return written, notes
 
 
 # ---- main --------------------------------------------------------------------------------
 
 
+def cellSections(view, results, level, with_paper):
+    """The tables of one cell, headings at Markdown level `level`; the paper's Table 3 after
+    ours when with_paper."""
+    h = "#" * level
+    lines = [f"{h} Ours (Table 3 layout)", ""]
+    lines += oursTable(view)
+    if with_paper:
+        lines += ["", f"{h} Paper ({PAPER_CITATION})", ""]
+        lines += paperTable()
+    lines += ["", f"{h} Ours beside the paper: relative change trust-aware vs trust-unaware", "",
+              "Change = (aware − unaware) / unaware of the means; negative is a reduction.", ""]
+    lines += comparisonTables(view)
+    lines += [f"{h} Paired differences (per pilot and seed: trust-aware − trust-unaware)", "",
+              "Only (pilot, seed) pairs that flew both methods in a density; pairs with a "
+              "non-finite value are dropped. Two-sided tests, * = p < 0.05. "
+              f"{rs.backendDescription()}. W = min(W+, W−). The bootstrap CIs resample the "
+              "pairs; the relative change is (mean aware − mean unaware) / |mean unaware|.", ""]
+    lines += pairedMarkdown(cellResults(results, view, [k for k, _, _ in PAIRED_METRICS]))
+    lines += ["", f"{h} Diagnostics", "",
+              "Mean ± std over the flights of each method (n/a: not in flights.csv). Trust "
+              "factors S, F, P, C and the pilot's own trust are time averages; λ_t, λ_o, Ξ_thr, "
+              "trust spread and the shares are over the planning cycles; intent distance = "
+              "Fréchet distance of the chosen candidate to the pilot's own primitive.", ""]
+    lines += diagnosticsMarkdown(view, results)
+    lines += ["", f"{h} Completion, safety and planner timing", ""]
+    lines += safetyMarkdown(view)
+    return lines
+
+
 def buildMarkdown(exp, results, figure_notes, out_dir):
-    n = len(exp.by_key)
-    goals = sum(r["reached_goal"] for r in exp.by_key.values())
-    collisions = sum(r["collisions"] for r in exp.by_key.values())
-    pilots = {f: len(exp.pairedPilots(f)) for f in exp.forests}
+    rows = exp.rows()
+    n = len(rows)
+    goals = sum(r["reached_goal"] for r in rows)
+    collisions = sum(r["collisions"] for r in rows)
+    pairs = "; ".join(
+        f"{view.label}: " + ", ".join(f"{f} {len(view.pairedSubjects(f))}" for f in view.forests)
+        for view in exp.cells)
     lines = [
         "# trustfly experiment: Table 3 reproduction", "",
         f"Source: `{os.path.join(out_dir, 'flights.csv')}`: {n} flights, {goals} reached the "
-        f"goal, {collisions} collisions in total. Paired pilots per density: " +
-        ", ".join(f"{f} {k}" for f, k in pilots.items()) + ".",
-        "Each cell is mean ± sample standard deviation (ddof = 1) over the pilots' flights "
+        f"goal, {collisions} collisions in total. Paired (pilot, seed) per density: {pairs}.",
+        "Each cell is mean ± sample standard deviation (ddof = 1) over the flights "
         "(all flights, goal reached or not). Jerk integral = ∫‖j‖² dt of the executed "
-        "reference (SPEC 5), in m²/s⁵ (the paper prints m²/s³).", "",
-        "## Ours (Table 3 layout)", ""
+        "reference (SPEC 5), in m²/s⁵ (the paper prints m²/s³).", ""
     ]
-    lines += oursTable(exp)
-    lines += ["", f"## Paper ({PAPER_CITATION})", ""]
-    lines += paperTable()
-    lines += ["", "## Ours beside the paper: relative change trust-aware vs trust-unaware", "",
-              "Change = (aware − unaware) / unaware of the means; negative is a reduction.", ""]
-    lines += comparisonTables(exp)
-    lines += ["## Paired differences (per pilot: trust-aware − trust-unaware)", "",
-              "Only pilots that flew both methods in a density; pairs with a non-finite value "
-              "are dropped. Two-sided tests, * = p < 0.05. "
-              f"{rs.backendDescription()}. W = min(W+, W−).", ""]
-    lines += pairedMarkdown(results)
-    lines += ["", "## Completion, safety and planner timing", ""]
-    lines += safetyMarkdown(exp)
+    if len(exp.cells) == 1:
+        lines += cellSections(exp.cells[0], results, 2, with_paper=True)
+    else:
+        lines += [f"## Paper ({PAPER_CITATION})", ""]
+        lines += paperTable()
+        for view in exp.cells:
+            lines += ["", f"## {view.label[0].upper()}{view.label[1:]}", ""]
+            lines += cellSections(view, results, 3, with_paper=False)
+    if len(exp.couplings) > 1:
+        lines += ["", "## Sensitivity to the pilot's trust coupling", ""]
+        lines += sensitivityMarkdown(exp, results)
     lines += ["", "## Figures", ""]
     lines += [f"- {note}" for note in figure_notes] or ["- none"]
     if exp.notes:
@@ -400,7 +717,7 @@ def main(argv=None):
     parser.add_argument("--planner-config", default=None,
                         help=f"planner YAML for Fig. 4 (default {rd.DEFAULT_PLANNER_CONFIG})")
     parser.add_argument("--max-pilots", type=int, default=4,
-                        help="pilots drawn in trajectories_<forest>.png (default 4)")
+                        help="pilot/seed pairs drawn in trajectories_<forest>.png (default 4)")
     parser.add_argument("--no-figures", action="store_true", help="tables only")
     args = parser.parse_args(argv)
 
@@ -421,7 +738,7 @@ def main(argv=None):
         figure_notes.append("figures not requested (--no-figures)")
     else:
         try:
-            figures, figure_notes = makeFigures(exp, args.out_dir, args.planner_config,
+            figures, figure_notes = makeFigures(exp, results, args.out_dir, args.planner_config,
                                                 max(1, args.max_pilots))
         except rd.ReportInputError as e:
             figure_notes.append(f"figures stopped: {e}")
@@ -432,14 +749,22 @@ def main(argv=None):
         f.write(buildMarkdown(exp, results, figure_notes, args.out_dir))
     csv_path = os.path.join(args.out_dir, "paired_differences.csv")
     writePairedCsv(csv_path, results)
+    diag_path = os.path.join(args.out_dir, "diagnostics.csv")
+    writeDiagnosticsCsv(diag_path, exp)
 
     if args.paper_table:
-        print("\n".join(comparisonTables(exp)))
-    print(f"experiment_report: wrote {table_path}, {csv_path} and {len(figures)} figures in "
-          f"{os.path.join(args.out_dir, 'figures')}")
-    for note in figure_notes:
-        if "no timeline" in note or "skipped" in note or "stopped" in note:
-            print(f"experiment_report: note: {note}")
+        for view in exp.cells:
+            if len(exp.cells) > 1:
+                print(f"### {view.label}\n")
+            print("\n".join(comparisonTables(view)))
+    print(f"experiment_report: wrote {table_path}, {csv_path}, {diag_path} and {len(figures)} "
+          f"figures in {os.path.join(args.out_dir, 'figures')}")
+    warnings = [n for n in figure_notes
+                if "no timeline" in n or "skipped" in n or "stopped" in n]
+    for note in warnings[:4]:
+        print(f"experiment_report: note: {note}")
+    if len(warnings) > 4:
+        print(f"experiment_report: note: {len(warnings) - 4} more such notes in {table_path}")
     return 0
 
 

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Single-flight plot for `trustfly fly`'s report folder (issue 8, deliverable 1).
+"""Single-flight plot for `trustfly fly`'s report folder.
 
     flight_report.py FLIGHT_DIR [--color speed|trust]
 

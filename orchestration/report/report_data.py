@@ -1,11 +1,18 @@
-"""Readers for the mission runner's outputs (the contract of issue 8) and the planner config.
+"""Readers for the mission runner's outputs and the planner config.
 
-    OUT/flights.csv                          one row per flight (FLIGHT_COLUMNS)
-    OUT/flights/<forest>_<method>_p<pilot>/  metrics.json, timeline.csv (20 Hz), forest.csv
-    services/planner/config/planner.yaml     trust_weights section, eqs. (37)-(38)
+    OUT/flights.csv                        one row per flight (FLIGHT_COLUMNS)
+    OUT/flights/<flightDirName(...)>/      metrics.json, timeline.csv (20 Hz), forest.csv
+    services/planner/config/planner.yaml   trust_weights section, eqs. (37)-(38)
 
-Readers raise ReportInputError with a message naming the file and what is wrong; missing
-optional files (timelines, forests) return None so the report can skip what needs them.
+A flight is identified by (forest, method, pilot, seed, pilot_style, pilot_trust_coupling);
+its folder is `<forest>_<method>_p<pilot>_s<seed>`, plus `_<style>` when the pilot style is not
+"gap" and `_c<coupling>` when the coupling is not 1 (flightDirName).
+
+flights.csv must have the REQUIRED_FLIGHT_COLUMNS; the OPTIONAL_FLIGHT_COLUMNS (pilot identity
+and diagnostics) may be absent: then they read as their default (pilot_style "gap",
+pilot_trust_coupling 1.0) or NaN. Readers raise ReportInputError with a message naming the file
+and what is wrong; missing optional files (timelines, forests) return None so the report can
+skip what needs them.
 """
 import csv
 import json
@@ -14,18 +21,54 @@ import os
 
 import numpy as np
 
-FLIGHT_COLUMNS = [
+REQUIRED_FLIGHT_COLUMNS = [
     "forest", "method", "pilot", "seed", "reached_goal", "collisions", "distance_m", "duration_s",
     "avg_velocity_mps", "jerk_integral", "num_inputs", "avg_trust", "min_clearance_m",
     "planner_cycle_ms_p50", "planner_cycle_ms_p99"
 ]
+# The synthetic pilot's behaviour: its style and how strongly its tolerances follow its own
+# trust (0 = they ignore it).
+IDENTITY_COLUMNS = ["pilot_style", "pilot_trust_coupling"]
+# Per-flight diagnostics of the trust model and the optimiser (time or cycle averages):
+#   avg_safety, avg_visibility, avg_performance, avg_capability  trust factors S, F, P, C
+#   avg_pilot_trust                the synthetic pilot's own trust
+#   avg_lambda_t, avg_lambda_o     the trust-dependent weights, eqs. (37)-(38)
+#   lambda_o_coverage              (p95 - p5 of lambda_o over the planning cycles) / Lambda_o;
+#                                  0 for trust-unaware
+#   avg_safety_distance_m          the optimiser's obstacle threshold Xi_thr
+#   avg_trust_spread               max - min predicted trust T(xi) among the evaluated
+#                                  candidates; NaN for trust-unaware
+#   trust_decided_share            share of planning cycles in which the trust term changed the
+#                                  selected candidate; 0 for trust-unaware
+#   obstacle_active_share          share of optimiser samples with the obstacle penalty active
+#   avg_clearance_m, clearance_p10_m  the executed path's clearance to the trees
+#   avg_intent_distance_m          Frechet distance of the chosen candidate to the pilot's own
+#                                  primitive (how far assistance departs from the pilot's intent)
+DIAGNOSTIC_COLUMNS = [
+    "avg_pilot_trust", "avg_safety", "avg_visibility", "avg_performance", "avg_capability",
+    "avg_lambda_t", "avg_lambda_o", "lambda_o_coverage", "avg_safety_distance_m",
+    "avg_trust_spread", "trust_decided_share", "obstacle_active_share", "avg_clearance_m",
+    "clearance_p10_m", "avg_intent_distance_m"
+]
+OPTIONAL_FLIGHT_COLUMNS = IDENTITY_COLUMNS + DIAGNOSTIC_COLUMNS
+FLIGHT_COLUMNS = REQUIRED_FLIGHT_COLUMNS + OPTIONAL_FLIGHT_COLUMNS
 INT_COLUMNS = {"pilot", "seed", "reached_goal", "collisions", "num_inputs"}
-STRING_COLUMNS = {"forest", "method"}
+STRING_COLUMNS = {"forest", "method", "pilot_style"}
+# Value of an optional column that is absent or empty (others: NaN).
+COLUMN_DEFAULTS = {"pilot_style": "gap", "pilot_trust_coupling": 1.0}
+DEFAULT_PILOT_STYLE = "gap"
+DEFAULT_TRUST_COUPLING = 1.0
+PILOT_STYLES = ["gap", "assistive"]  # display order
 
 TIMELINE_COLUMNS = [
     "t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "yaw_rad", "cmd_vx_mps",
     "cmd_wz_radps", "cmd_vz_mps", "input_count", "trust", "pilot_trust", "lambda_t", "lambda_o",
     "planner_ms", "clearance_m", "collisions", "failsafe"
+]
+# Written after TIMELINE_COLUMNS by the mission runner; optional for reading.
+TIMELINE_OPTIONAL_COLUMNS = [
+    "safety", "visibility", "performance", "capability", "safety_distance_m", "trust_spread",
+    "trust_decided", "obstacle_active_share", "intent_distance_m"
 ]
 FOREST_COLUMNS = ["x_m", "y_m", "radius_m", "height_m"]
 
@@ -74,8 +117,42 @@ class ReportInputError(RuntimeError):
     """An input file is missing or malformed; the message names the file and the problem."""
 
 
-def flightDirName(forest, method, pilot):
-    return f"{forest}_{method}_p{int(pilot)}"
+def formatCoupling(coupling):
+    """The coupling as written in folder names and tables: 1 -> "1", 0.5 -> "0.5"."""
+    return format(float(coupling), "g")
+
+
+def flightDirName(forest, method, pilot, seed, style=DEFAULT_PILOT_STYLE,
+                  coupling=DEFAULT_TRUST_COUPLING):
+    """`<forest>_<method>_p<pilot>_s<seed>[_<style>][_c<coupling>]`: the style when it is not
+    "gap", the coupling when it is not 1."""
+    name = f"{forest}_{method}_p{int(pilot)}_s{int(seed)}"
+    if style != DEFAULT_PILOT_STYLE:
+        name += f"_{style}"
+    if float(coupling) != DEFAULT_TRUST_COUPLING:
+        name += f"_c{formatCoupling(coupling)}"
+    return name
+
+
+def flightDirNameOf(row):
+    """flightDirName of a flights.csv row (as loadFlights returns it)."""
+    return flightDirName(row["forest"], row["method"], row["pilot"], row["seed"],
+                         row["pilot_style"], row["pilot_trust_coupling"])
+
+
+def findFlightDir(flights_dir, row):
+    """The folder of a flight under OUT/flights. The short form `<forest>_<method>_p<pilot>` is
+    also accepted for a flight with seed = pilot, style gap and coupling 1. Returns the
+    flightDirName path when neither exists (its files then read as absent)."""
+    path = os.path.join(flights_dir, flightDirNameOf(row))
+    if os.path.isdir(path):
+        return path
+    if (row["seed"] == row["pilot"] and row["pilot_style"] == DEFAULT_PILOT_STYLE and
+            float(row["pilot_trust_coupling"]) == DEFAULT_TRUST_COUPLING):
+        short = os.path.join(flights_dir, f"{row['forest']}_{row['method']}_p{int(row['pilot'])}")
+        if os.path.isdir(short):
+            return short
+    return path
 
 
 def _toFloat(text):
@@ -86,13 +163,17 @@ def _toFloat(text):
 
 
 def loadFlights(path):
-    """Rows of flights.csv as dicts (ints/floats converted). Raises ReportInputError."""
+    """Rows of flights.csv as dicts with every FLIGHT_COLUMNS key (ints/floats converted).
+
+    Absent or empty optional columns read as COLUMN_DEFAULTS or NaN. Raises ReportInputError.
+    """
     if not os.path.isfile(path):
         raise ReportInputError(f"{path}: not found (run `trustfly experiment --out DIR` first)")
     with open(path, newline="") as f:
         reader = csv.DictReader(f)
-        header = reader.fieldnames or []
-        missing = [c for c in FLIGHT_COLUMNS if c not in header]
+        header = [h.strip() for h in reader.fieldnames or []]
+        reader.fieldnames = header
+        missing = [c for c in REQUIRED_FLIGHT_COLUMNS if c not in header]
         if header and missing:
             raise ReportInputError(f"{path}: missing columns {', '.join(missing)}")
         rows = []
@@ -100,9 +181,11 @@ def loadFlights(path):
             row = {}
             try:
                 for col in FLIGHT_COLUMNS:
-                    value = raw[col]
-                    if col in STRING_COLUMNS:
-                        row[col] = value.strip()
+                    value = raw.get(col)
+                    if col in COLUMN_DEFAULTS and (value is None or value.strip() == ""):
+                        row[col] = COLUMN_DEFAULTS[col]
+                    elif col in STRING_COLUMNS:
+                        row[col] = (value or "").strip()
                     elif col in INT_COLUMNS:
                         row[col] = int(round(_toFloat(value)))
                     else:
@@ -140,7 +223,10 @@ def _loadColumns(path, required):
 
 
 def loadTimeline(path):
-    """timeline.csv as {column: numpy array}, or None if the file does not exist."""
+    """timeline.csv as {column: numpy array}, or None if the file does not exist.
+
+    Only t_s, x_m, y_m, z_m are required; the other TIMELINE_COLUMNS and the
+    TIMELINE_OPTIONAL_COLUMNS are present when the runner wrote them (check with `in`)."""
     if not os.path.isfile(path):
         return None
     return _loadColumns(path, ["t_s", "x_m", "y_m", "z_m"])

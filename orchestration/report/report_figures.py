@@ -1,4 +1,5 @@
-"""Figures of the experiment report (paper Figs. 4-6) and of a single flight.
+"""Figures of the experiment report (paper Figs. 4-6, the coupling sensitivity) and of a
+single flight.
 
 Matplotlib with the Agg backend only: the report runs headless (CI, containers, ssh).
 Every function writes one PNG and returns nothing; inputs are the arrays of report_data.
@@ -18,6 +19,8 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 import report_data as rd  # noqa: E402
 
 METHOD_COLORS = {"trust-aware": "tab:blue", "trust-unaware": "tab:orange"}
+FOREST_COLORS = {"sparse": "tab:green", "medium": "tab:purple", "dense": "tab:red"}
+STYLE_LINESTYLES = ["-", "--", ":", "-."]
 TREE_CMAP = "YlGn"
 DPI = 110
 
@@ -223,6 +226,56 @@ def plotTrustOverTime(path, forest_name, series, dt_s=0.05):
     ax.legend(loc="lower left", fontsize=8)
     ax.set_title(f"{forest_name.capitalize()} forest: trust over time, mean and +-1 std over "
                  "pilots (mean over the flights still airborne)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def plotSensitivity(path, metric_label, lines, styles):
+    """Method effect (mean paired difference aware - unaware) against the pilot's trust
+    coupling, bootstrap 95 % CI as error bars; one line per density (colour) and pilot style
+    (line style).
+
+    lines: [{"label", "forest", "style", "x": couplings, "y": mean differences,
+             "low", "high": CI bounds}, ...]; styles: the styles in legend order.
+    """
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    xs = sorted({float(x) for line in lines for x in line["x"]})
+    span = (xs[-1] - xs[0]) if len(xs) > 1 else 1.0
+    # Dodge the lines sideways so that error bars at the same coupling do not overlap.
+    dodge = 0.012 * span
+    offsets = [(i - 0.5 * (len(lines) - 1)) * dodge for i in range(len(lines))]
+    drawn = 0
+    for line, offset in zip(lines, offsets):
+        y = np.asarray(line["y"], dtype=float)
+        ok = np.isfinite(y)  # a cell without the metric (n = 0) is left out
+        if not ok.any():
+            continue
+        drawn += 1
+        x = np.asarray(line["x"], dtype=float)[ok] + offset
+        y = y[ok]
+        low = np.asarray(line["low"], dtype=float)[ok]
+        high = np.asarray(line["high"], dtype=float)[ok]
+        err = np.vstack([np.where(np.isfinite(low), y - low, 0.0),
+                         np.where(np.isfinite(high), high - y, 0.0)])
+        style_index = styles.index(line["style"]) if line["style"] in styles else 0
+        ax.errorbar(x, y, yerr=np.clip(np.nan_to_num(err), 0.0, None), capsize=4, marker="o",
+                    ms=5, lw=1.6, color=FOREST_COLORS.get(line["forest"], None),
+                    ls=STYLE_LINESTYLES[style_index % len(STYLE_LINESTYLES)],
+                    label=line["label"])
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xticks(xs)
+    ax.set_xticklabels([format(x, "g") for x in xs])
+    ax.set_xlabel("pilot trust coupling (0 = the pilot's tolerances ignore its own trust)")
+    ax.set_ylabel(f"{metric_label}: aware − unaware")
+    ax.grid(alpha=0.3)
+    if drawn:
+        ax.legend(fontsize=8, loc="best")
+    else:
+        ax.text(0.5, 0.5, "not recorded in flights.csv", transform=ax.transAxes, ha="center",
+                va="center", color="0.4")
+    ax.set_title(f"Method effect on {metric_label} vs trust coupling\n(mean paired "
+                 "difference over pilot/seed pairs, bootstrap 95 % CI)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
     plt.close(fig)

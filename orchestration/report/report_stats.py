@@ -1,7 +1,7 @@
 """Paired statistics for the within-subjects experiment (paper sec. 6; SPEC 5).
 
-Every density x pilot flies the same seeded forest with both methods, so the comparison is
-paired: per pilot, difference = trust-aware - trust-unaware.
+Every (pilot, seed) of a density flies the same seeded forest with both methods, so the
+comparison is paired: per pair, difference = trust-aware - trust-unaware.
 
 - Paired t-test: t = mean(d) / (sd(d) / sqrt(n)), df = n - 1, two-sided. The Student-t tail
   comes from scipy when it is importable, else from our own regularised incomplete beta
@@ -12,6 +12,10 @@ paired: per pilot, difference = trust-aware - trust-unaware.
   mode truncates tied midranks to integers, and integer metrics (number of inputs) tie often.
   For n > 50: normal approximation with the tie-corrected variance, no continuity correction
   (the same formula as scipy's "approx" mode).
+- Bootstrap: percentile bootstrap of the mean paired difference and of the relative change
+  100 (mean aware - mean unaware) / |mean unaware|, resampling the pairs with replacement
+  (BOOTSTRAP_RESAMPLES resamples, numpy's PCG64 seeded with BOOTSTRAP_SEED on every call, so
+  the report is deterministic).
 Standard library + numpy only (scipy optional).
 """
 import math
@@ -37,6 +41,9 @@ def _scipyStats():
 
 # Exact Wilcoxon up to this many non-zero differences (2^n sign patterns counted by DP).
 WILCOXON_EXACT_MAX_N = 50
+BOOTSTRAP_RESAMPLES = 10000
+BOOTSTRAP_SEED = 876
+_BOOTSTRAP_CHUNK_VALUES = 2_000_000  # resample indices drawn per chunk (bounds the memory)
 
 
 def backendDescription():
@@ -44,7 +51,8 @@ def backendDescription():
     t_src = f"scipy {_SCIPY[1]}" if _scipyStats() is not None else "own incomplete beta"
     return (f"paired t-test: Student-t tail from {t_src}; Wilcoxon signed-rank: own exact "
             f"conditional distribution for n <= {WILCOXON_EXACT_MAX_N} (ties exact, zeros "
-            f"dropped), tie-corrected normal approximation above")
+            f"dropped), tie-corrected normal approximation above; bootstrap: percentile, "
+            f"{BOOTSTRAP_RESAMPLES} resamples of the pairs, seed {BOOTSTRAP_SEED}")
 
 
 # ---- Student t distribution ------------------------------------------------------------------
@@ -202,6 +210,44 @@ def wilcoxonSignedRank(d):
     return w, normalTwoSidedP(z), n, "normal"
 
 
+# ---- bootstrap -------------------------------------------------------------------------------
+
+
+def bootstrapPaired(aware, unaware, confidence=0.95, resamples=BOOTSTRAP_RESAMPLES,
+                    seed=BOOTSTRAP_SEED):
+    """Percentile bootstrap CIs of the mean paired difference and of the relative change.
+
+    aware, unaware: equally long finite arrays (pair i = aware[i], unaware[i]). Each resample
+    draws n pairs with replacement; its statistics are mean(aware - unaware) and
+    100 (mean aware - mean unaware) / |mean unaware|. The CI is the (1 - confidence)/2 and
+    (1 + confidence)/2 quantiles (linear interpolation) of the resampled statistics.
+    Returns (diff_low, diff_high, rel_low_pct, rel_high_pct); NaN when n = 0, and NaN for the
+    relative change when some resample has mean unaware = 0.
+    """
+    a = np.asarray(aware, dtype=float)
+    u = np.asarray(unaware, dtype=float)
+    n = a.size
+    if n == 0 or u.size != n:
+        return math.nan, math.nan, math.nan, math.nan
+    d = a - u
+    rng = np.random.default_rng(seed)
+    diff_means = np.empty(resamples)
+    unaware_means = np.empty(resamples)
+    chunk = max(1, _BOOTSTRAP_CHUNK_VALUES // n)
+    for start in range(0, resamples, chunk):
+        stop = min(resamples, start + chunk)
+        idx = rng.integers(0, n, size=(stop - start, n))
+        diff_means[start:stop] = d[idx].mean(axis=1)
+        unaware_means[start:stop] = u[idx].mean(axis=1)
+    q = [50.0 * (1.0 - confidence), 50.0 * (1.0 + confidence)]
+    diff_low, diff_high = (float(v) for v in np.percentile(diff_means, q))
+    if np.any(unaware_means == 0.0):
+        return diff_low, diff_high, math.nan, math.nan
+    rel = 100.0 * diff_means / np.abs(unaware_means)
+    rel_low, rel_high = (float(v) for v in np.percentile(rel, q))
+    return diff_low, diff_high, rel_low, rel_high
+
+
 def meanStd(values):
     """(mean, sample std with ddof = 1, n) over the finite values; NaN std when n < 2."""
     v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
@@ -212,11 +258,13 @@ def meanStd(values):
 
 
 def pairedSummary(aware, unaware, confidence=0.95, use_scipy=True):
-    """Paired comparison of two equally long value lists (same pilot order).
+    """Paired comparison of two equally long value lists (same pair order).
 
     Pairs where either value is non-finite are dropped. Difference = aware - unaware.
-    Returns a dict with n, mean_unaware, mean_aware, mean_diff, ci_low, ci_high, t, t_p,
-    wilcoxon_w, wilcoxon_p, wilcoxon_method.
+    Returns a dict with n, mean_unaware, mean_aware, mean_diff, ci_low, ci_high (Student t),
+    boot_low, boot_high (bootstrap CI of the mean difference), boot_rel_low_pct,
+    boot_rel_high_pct (bootstrap CI of the relative change in %), t, t_p, wilcoxon_w,
+    wilcoxon_p, wilcoxon_method.
     """
     a = np.asarray(aware, dtype=float)
     u = np.asarray(unaware, dtype=float)
@@ -238,6 +286,8 @@ def pairedSummary(aware, unaware, confidence=0.95, use_scipy=True):
             d.std(ddof=1)) / math.sqrt(n)
         out["ci_low"] = out["mean_diff"] - half
         out["ci_high"] = out["mean_diff"] + half
+    boot = bootstrapPaired(a, u, confidence)
+    out.update(zip(("boot_low", "boot_high", "boot_rel_low_pct", "boot_rel_high_pct"), boot))
     w, w_p, _, w_method = wilcoxonSignedRank(d)
     out.update({"t": t, "t_p": t_p, "wilcoxon_w": w, "wilcoxon_p": w_p,
                 "wilcoxon_method": w_method})

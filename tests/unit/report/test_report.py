@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Unit tests of orchestration/report (issue 8, outputs): statistics, Table 3, figures, CLI.
+"""Unit tests of orchestration/report: statistics, Table 3, diagnostics, sensitivity, figures,
+CLIs (experiment_report.py, flight_report.py, `trustfly experiment`).
 
 Run: /usr/bin/python3 tests/unit/report/test_report.py [StatsTest|ExperimentReportTest|...]
 Every expected number below is computed by hand (or by brute-force enumeration) in the test,
@@ -113,12 +114,12 @@ def makeSyntheticOut(out_dir, timelines=True, skip_timelines=()):
                     m = metricsOf(forest, method, pilot)
                     w.writerow(m)
                     folder = os.path.join(out_dir, "flights",
-                                          rd.flightDirName(forest, method, pilot))
+                                          rd.flightDirName(forest, method, pilot, m["seed"]))
                     os.makedirs(folder, exist_ok=True)
                     with open(os.path.join(folder, "metrics.json"), "w") as mf:
                         json.dump(m, mf)
                     writeForest(os.path.join(folder, "forest.csv"), seed=m["seed"])
-                    name = rd.flightDirName(forest, method, pilot)
+                    name = rd.flightDirName(forest, method, pilot, m["seed"])
                     if timelines and name not in skip_timelines:
                         writeTimeline(os.path.join(folder, "timeline.csv"), pilot,
                                       method == "trust-aware")
@@ -262,7 +263,7 @@ class ExperimentReportTest(unittest.TestCase):
     def setUpClass(cls):
         cls.tmp = tempfile.TemporaryDirectory()
         cls.out = os.path.join(cls.tmp.name, "out")
-        makeSyntheticOut(cls.out, skip_timelines={"dense_trust-aware_p4"})
+        makeSyntheticOut(cls.out, skip_timelines={"dense_trust-aware_p4_s104"})
         cls.result = runScript("experiment_report.py", cls.out, "--paper-table", "--max-pilots",
                                "2")
         with open(os.path.join(cls.out, "table3.md")) as f:
@@ -315,7 +316,23 @@ class ExperimentReportTest(unittest.TestCase):
         r = rows[("sparse", "num_inputs")]  # 30-35, 34-37, 35-39 = -5, -3, -4
         self.assertAlmostEqual(float(r["mean_diff"]), -4.0)
         self.assertAlmostEqual(float(r["t_stat"]), -4.0 / (1.0 / math.sqrt(3)), places=9)
-        self.assertEqual(len(rows), 2 * 7)  # 2 densities x 7 metrics
+        self.assertEqual(len(rows), 2 * 9)  # 2 densities x 9 metrics
+        # bootstrap of d = 1, 2, 3, 4: resample means are k/4; P(mean <= 1.25) = 5/256 < 2.5 %
+        # < P(mean <= 1.5) = 15/256, so the percentile CI is [1.5, 3.5]; unaware = 50 for all,
+        # so the relative change is 2 d % -> [3 %, 7 %]
+        r = rows[("dense", "duration_s")]
+        self.assertEqual((r["pilot_style"], float(r["pilot_trust_coupling"])), ("gap", 1.0))
+        self.assertAlmostEqual(float(r["boot_ci95_low"]), 1.5, places=12)
+        self.assertAlmostEqual(float(r["boot_ci95_high"]), 3.5, places=12)
+        self.assertAlmostEqual(float(r["boot_rel_ci95_low_pct"]), 3.0, places=9)
+        self.assertAlmostEqual(float(r["boot_rel_ci95_high_pct"]), 7.0, places=9)
+
+    def test_one_cell_has_no_sensitivity_section_and_single_layout(self):
+        self.assertNotIn("Sensitivity", self.markdown)
+        self.assertNotIn("## Pilot style", self.markdown)
+        self.assertIn("## Diagnostics", self.markdown)
+        self.assertFalse(any(n.startswith("sensitivity_")
+                             for n in os.listdir(os.path.join(self.out, "figures"))))
 
     def test_safety_section_counts_collisions_and_goals(self):
         section = self.markdown.split("## Completion", 1)[1]
@@ -331,8 +348,8 @@ class ExperimentReportTest(unittest.TestCase):
                      "trajectory_3d_sparse.png", "trajectory_3d_dense.png",
                      "trust_over_time_sparse.png", "trust_over_time_dense.png"]:
             assertPng(self, os.path.join(figs, name))
-        self.assertIn("dense_trust-aware_p4", self.markdown)
-        self.assertIn("pilots 1, 2 of 3", self.markdown)  # --max-pilots 2
+        self.assertIn("dense_trust-aware_p4_s104", self.markdown)
+        self.assertIn("pilot/seed 1/101, 2/102 of 3", self.markdown)  # --max-pilots 2
 
 
 class DegradedInputTest(unittest.TestCase):
@@ -387,7 +404,7 @@ class SharedForestTest(unittest.TestCase):
                 for pilot in pilots:
                     for method in rd.METHODS:
                         writeForest(os.path.join(tmp, "flights", rd.flightDirName(
-                            forest, method, pilot), "forest.csv"), seed=7)
+                            forest, method, pilot, 100 + pilot), "forest.csv"), seed=7)
             # WHEN the report runs (in-process)
             with contextlib.redirect_stdout(io.StringIO()):
                 rc = experiment_report.main([tmp, "--max-pilots", "1"])
@@ -395,7 +412,7 @@ class SharedForestTest(unittest.TestCase):
             self.assertEqual(rc, 0)
             with open(os.path.join(tmp, "table3.md")) as f:
                 md = f.read()
-            self.assertIn("trajectories_dense.png: all 4 pilots in one panel", md)
+            self.assertIn("trajectories_dense.png: all 4 pilot/seed pairs in one panel", md)
             assertPng(self, os.path.join(tmp, "figures", "trajectories_dense.png"))
 
 
@@ -422,6 +439,382 @@ class FlightReportTest(unittest.TestCase):
             res = runScript("flight_report.py", tmp)
             self.assertEqual(res.returncode, 2)
             self.assertIn("timeline.csv", res.stderr)
+
+
+# ---- flights.csv with every column, for the cell / pairing / sensitivity tests ---------------
+
+
+def fullRow(**values):
+    """A flights.csv row with every FLIGHT_COLUMNS key: neutral defaults, then `values`."""
+    row = {c: 0.0 for c in rd.FLIGHT_COLUMNS}
+    row.update({"forest": "dense", "method": "trust-aware", "pilot": 1, "seed": 1,
+                "reached_goal": 1, "collisions": 0, "distance_m": 70.0, "duration_s": 50.0,
+                "avg_velocity_mps": 1.4, "jerk_integral": 40.0, "num_inputs": 40,
+                "avg_trust": 0.7, "min_clearance_m": 0.5, "planner_cycle_ms_p50": 2.0,
+                "planner_cycle_ms_p99": 5.0, "pilot_style": "gap", "pilot_trust_coupling": 1.0,
+                "avg_clearance_m": 1.0, "avg_intent_distance_m": 0.3})
+    row.update(values)
+    return row
+
+
+def writeFlightsCsv(out_dir, rows, columns=None):
+    os.makedirs(out_dir, exist_ok=True)
+    with open(os.path.join(out_dir, "flights.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns or rd.FLIGHT_COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        for row in rows:
+            w.writerow(row)
+
+
+def readCsvRows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def runReportInProcess(out_dir, *args):
+    import contextlib
+    import io
+
+    import experiment_report
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        return experiment_report.main([out_dir, *args])
+
+
+class BootstrapTest(unittest.TestCase):
+
+    def test_constant_differences_give_zero_width_interval_at_the_constant(self):
+        # GIVEN aware - unaware = 2.5 for every pair with unaware = 5: every resample has mean
+        # difference 2.5 and relative change +50 %
+        low, high, rel_low, rel_high = rs.bootstrapPaired([7.5] * 12, [5.0] * 12)
+        self.assertAlmostEqual(low, 2.5, places=12)
+        self.assertAlmostEqual(high, 2.5, places=12)
+        self.assertAlmostEqual(rel_low, 50.0, places=10)
+        self.assertAlmostEqual(rel_high, 50.0, places=10)
+
+    def test_two_pairs_known_percentiles(self):
+        # GIVEN d = 0, 1: resample means are 0, 0.5, 1 with P = 1/4, 1/2, 1/4, so the 2.5 %
+        # quantile is 0 and the 97.5 % one is 1 (each end has ~2500 of the 10 000 resamples)
+        low, high, _, _ = rs.bootstrapPaired([10.0, 11.0], [10.0, 10.0])
+        self.assertEqual((low, high), (0.0, 1.0))
+
+    def test_large_normal_sample_approaches_mean_pm_1_96_se(self):
+        # GIVEN 400 N(2, 3^2) differences; the bootstrap distribution of the mean is ~normal
+        # with sd = s / sqrt(n), so the CI -> mean +- 1.96 s / sqrt(n)
+        rng = np.random.default_rng(12345)
+        d = rng.normal(2.0, 3.0, 400)
+        half = 1.96 * d.std(ddof=1) / math.sqrt(d.size)
+        low, high, _, _ = rs.bootstrapPaired(d + 10.0, np.full(d.size, 10.0))
+        # THEN within 5 % of the half width (Monte-Carlo error of the 2.5 % quantile with
+        # 10 000 resamples is ~1.5 %; skewness of the sample adds a little)
+        self.assertAlmostEqual(low, d.mean() - half, delta=0.05 * half)
+        self.assertAlmostEqual(high, d.mean() + half, delta=0.05 * half)
+
+    def test_deterministic_with_the_seed_and_different_with_another(self):
+        a = [3.1, 4.0, 5.2, 6.3, 2.2, 4.4]
+        u = [2.0, 2.5, 2.2, 2.4, 2.9, 3.0]
+        self.assertEqual(rs.bootstrapPaired(a, u), rs.bootstrapPaired(a, u))
+        self.assertEqual(rs.pairedSummary(a, u)["boot_low"], rs.pairedSummary(a, u)["boot_low"])
+        self.assertNotEqual(rs.bootstrapPaired(a, u, seed=1), rs.bootstrapPaired(a, u, seed=2))
+        self.assertEqual(rs.bootstrapPaired(a, u, seed=rs.BOOTSTRAP_SEED), rs.bootstrapPaired(a, u))
+
+    def test_degenerate_inputs(self):
+        self.assertTrue(all(math.isnan(v) for v in rs.bootstrapPaired([], [])))
+        # mean unaware = 0 in every resample: relative change undefined
+        low, high, rel_low, rel_high = rs.bootstrapPaired([1.0, 2.0], [0.0, 0.0])
+        self.assertEqual((low, high), (1.0, 2.0))
+        self.assertTrue(math.isnan(rel_low) and math.isnan(rel_high))
+        # pairedSummary drops non-finite pairs before the bootstrap
+        res = rs.pairedSummary([1.0, float("nan"), 3.0], [0.0, 0.0, 2.0])
+        self.assertEqual(res["n"], 2)
+        self.assertAlmostEqual(res["boot_low"], 1.0)
+        self.assertAlmostEqual(res["boot_high"], 1.0)
+
+
+class PairingTest(unittest.TestCase):
+    """Pairs are (pilot, seed) within a (pilot style, coupling) cell."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.out = cls.tmp.name
+        rows = []
+        # GIVEN pilots 1, 2 with two forests each (seeds p and p + 100): aware - unaware
+        # duration = 1, 2, 3, 4 in the gap cell, 10, 20, 30, 40 in the assistive cell
+        for style, scale in (("gap", 1.0), ("assistive", 10.0)):
+            for k, (pilot, seed) in enumerate([(1, 1), (1, 101), (2, 2), (2, 102)]):
+                common = dict(forest="dense", pilot=pilot, seed=seed, pilot_style=style)
+                rows.append(fullRow(method="trust-unaware", duration_s=50.0,
+                                    trust_decided_share=0.0, lambda_o_coverage=0.0, **common))
+                rows.append(fullRow(method="trust-aware", duration_s=50.0 + scale * (k + 1),
+                                    trust_decided_share=0.1 * (k + 1), lambda_o_coverage=0.4,
+                                    avg_safety=0.8 + 0.02 * k, **common))
+        # and pilot 3 flew only trust-aware (no pair)
+        rows.append(fullRow(method="trust-aware", pilot=3, seed=3, duration_s=99.0,
+                            trust_decided_share=0.5, lambda_o_coverage=0.4, avg_safety=0.86))
+        writeFlightsCsv(cls.out, rows)
+        cls.rc = runReportInProcess(cls.out, "--no-figures")
+        with open(os.path.join(cls.out, "table3.md")) as f:
+            cls.markdown = f.read()
+        cls.paired = {(r["pilot_style"], r["forest"], r["metric"]): r
+                      for r in readCsvRows(os.path.join(cls.out, "paired_differences.csv"))}
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_flight_dir_names(self):
+        self.assertEqual(rd.flightDirName("dense", "trust-aware", 3, 203),
+                         "dense_trust-aware_p3_s203")
+        self.assertEqual(rd.flightDirName("dense", "trust-aware", 3, 203, "gap", 1.0),
+                         "dense_trust-aware_p3_s203")
+        self.assertEqual(rd.flightDirName("sparse", "trust-unaware", 1, 1, "assistive", 0.5),
+                         "sparse_trust-unaware_p1_s1_assistive_c0.5")
+        self.assertEqual(rd.flightDirName("sparse", "trust-unaware", 1, 1, "gap", 0.0),
+                         "sparse_trust-unaware_p1_s1_c0")
+        self.assertEqual(rd.flightDirName("sparse", "trust-unaware", 1, 1, "gap", 3),
+                         "sparse_trust-unaware_p1_s1_c3")
+
+    def test_pairs_are_pilot_and_seed(self):
+        self.assertEqual(self.rc, 0)
+        r = self.paired[("gap", "dense", "duration_s")]
+        # THEN 4 pairs (not 2 pilots), d = 1, 2, 3, 4: t = 3.873, exact Wilcoxon p = 2/16
+        self.assertEqual(int(r["n"]), 4)
+        self.assertAlmostEqual(float(r["mean_diff"]), 2.5)
+        self.assertAlmostEqual(float(r["t_stat"]), 2.5 / (math.sqrt(5.0 / 3.0) / 2.0), places=9)
+        self.assertAlmostEqual(float(r["wilcoxon_pvalue"]), 0.125, places=12)
+        self.assertIn("Paired (pilot, seed) per density: pilot style gap, trust coupling 1: "
+                      "dense 4", self.markdown)
+
+    def test_cells_do_not_mix(self):
+        r = self.paired[("assistive", "dense", "duration_s")]
+        self.assertEqual(int(r["n"]), 4)
+        self.assertAlmostEqual(float(r["mean_diff"]), 25.0)
+        self.assertEqual(len(self.paired), 2 * len(
+            __import__("experiment_report").PAIRED_CSV_METRICS))
+
+    def test_one_section_per_cell_in_style_order(self):
+        gap = self.markdown.index("## Pilot style gap, trust coupling 1")
+        assistive = self.markdown.index("## Pilot style assistive, trust coupling 1")
+        self.assertLess(gap, assistive)
+        self.assertEqual(self.markdown.count("### Ours (Table 3 layout)"), 2)
+        self.assertEqual(self.markdown.count("## Paper ("), 1)
+        self.assertNotIn("Sensitivity", self.markdown)  # one coupling only
+
+    def test_diagnostics_table_and_trust_decides_line(self):
+        gap = self.markdown.split("## Pilot style gap", 1)[1].split("## Pilot style assistive")[0]
+        diag = gap.split("### Diagnostics", 1)[1]
+        row = next(l for l in diag.splitlines() if l.startswith("| Safety factor S |"))
+        # unaware 0 x 4; aware 0.80, 0.82, 0.84, 0.86 + pilot 3's 0.86: mean 0.836, sd 0.0261
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        self.assertEqual(cells[1:], ["0.000 ± 0.000", "0.836 ± 0.026"])
+        # trust decided 0.1, 0.2, 0.3, 0.4 and 0.5 (pilot 3): mean 30 %, min 10 %, max 50 %
+        self.assertIn("- **dense**: trust decided the selected candidate in 30.0 % of the "
+                      "planning cycles (mean of 5 flights; min 10.0 %, max 50.0 %); λ_o "
+                      "coverage 0.400 of Λ_o (mean).", gap)
+        diag_rows = {(r["pilot_style"], r["method"]): r
+                     for r in readCsvRows(os.path.join(self.out, "diagnostics.csv"))}
+        self.assertEqual(int(diag_rows[("gap", "trust-aware")]["flights"]), 5)
+        self.assertAlmostEqual(float(diag_rows[("gap", "trust-aware")]["avg_safety_mean"]), 0.836)
+
+
+class OldFlightsCsvTest(unittest.TestCase):
+
+    def test_old_header_reads_defaults_and_nan_and_report_runs(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            # GIVEN a flights.csv with only the required columns and the short folder names
+            rows = [fullRow(method=m, pilot=p, seed=p, num_inputs=40 - (m == "trust-aware") * p)
+                    for p in (1, 2, 3) for m in rd.METHODS]
+            writeFlightsCsv(tmp, rows, columns=rd.REQUIRED_FLIGHT_COLUMNS)
+            for r in rows:
+                folder = os.path.join(tmp, "flights", f"dense_{r['method']}_p{r['pilot']}")
+                os.makedirs(folder)
+                writeTimeline(os.path.join(folder, "timeline.csv"), r["pilot"],
+                              r["method"] == "trust-aware", duration_s=5.0)
+            # WHEN read
+            loaded = rd.loadFlights(os.path.join(tmp, "flights.csv"))
+            # THEN identity defaults, diagnostics NaN
+            self.assertEqual({r["pilot_style"] for r in loaded}, {"gap"})
+            self.assertEqual({r["pilot_trust_coupling"] for r in loaded}, {1.0})
+            self.assertTrue(all(math.isnan(r[c]) for r in loaded for c in rd.DIAGNOSTIC_COLUMNS))
+            self.assertEqual(rd.findFlightDir(os.path.join(tmp, "flights"), loaded[0]),
+                             os.path.join(tmp, "flights", "dense_trust-unaware_p1"))
+            # and the report runs, pairs 3 pilots, finds the timelines in the short folders
+            rc = runReportInProcess(tmp, "--max-pilots", "1")
+            self.assertEqual(rc, 0)
+            paired = {r["metric"]: r
+                      for r in readCsvRows(os.path.join(tmp, "paired_differences.csv"))}
+            self.assertEqual(int(paired["num_inputs"]["n"]), 3)
+            self.assertAlmostEqual(float(paired["num_inputs"]["mean_diff"]), -2.0)
+            self.assertEqual(int(paired["avg_intent_distance_m"]["n"]), 0)
+            with open(os.path.join(tmp, "table3.md")) as f:
+                md = f.read()
+            self.assertIn("trust_decided_share not recorded", md)
+            self.assertNotIn("no timeline", md)
+            assertPng(self, os.path.join(tmp, "figures", "trajectories_dense.png"))
+
+
+class SensitivityTest(unittest.TestCase):
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.out = cls.tmp.name
+        rows = []
+        # GIVEN couplings 0, 1, 3 and pilots 1..3 (seed = pilot) in two densities; the paired
+        # inputs difference of pilot i at coupling c is -(2c + i - 1) (dense) and -(c + i - 1)
+        # (sparse): d = a, a - 1, a - 2 with a = -2c (dense). Resampled means of 3: the min
+        # a - 2 and max a have P = 1/27 = 3.7 % > 2.5 % each, so the CI is [a - 2, a].
+        for forest, slope in (("sparse", 1.0), ("dense", 2.0)):
+            for c in (0.0, 1.0, 3.0):
+                for pilot in (1, 2, 3):
+                    common = dict(forest=forest, pilot=pilot, seed=pilot, pilot_trust_coupling=c)
+                    rows.append(fullRow(method="trust-unaware", num_inputs=50, **common))
+                    rows.append(fullRow(method="trust-aware",
+                                        num_inputs=int(50 - slope * c - (pilot - 1)), **common))
+        writeFlightsCsv(cls.out, rows)
+        cls.rc = runReportInProcess(cls.out)
+        with open(os.path.join(cls.out, "table3.md")) as f:
+            cls.markdown = f.read()
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_sensitivity_table_rows(self):
+        self.assertEqual(self.rc, 0)
+        section = self.markdown.split("## Sensitivity to the pilot's trust coupling", 1)[1]
+        block = section.split("**Num. Inputs**", 1)[1].split("\n**", 1)[0]
+        self.assertIn("| Pilot style | Density | coupling 0 | coupling 1 | coupling 3 |", block)
+        self.assertIn("| gap | dense | -1.00 [-2.00, 0.00] (n 3) | -3.00 [-4.00, -2.00] (n 3) | "
+                      "-7.00 [-8.00, -6.00] (n 3) |", block)
+        self.assertIn("| gap | sparse | -1.00 [-2.00, 0.00] (n 3) | -2.00 [-3.00, -1.00] (n 3) | "
+                      "-4.00 [-5.00, -3.00] (n 3) |", block)
+        for key in ("Duration (s)", "Avg. Trust", "Jerk Integral (m²/s⁵)", "Avg. clearance (m)"):
+            self.assertIn(f"**{key}**", section)
+
+    def test_one_section_per_coupling_and_figures(self):
+        for c in ("0", "1", "3"):
+            self.assertIn(f"## Pilot style gap, trust coupling {c}\n", self.markdown)
+        for key in ("num_inputs", "duration_s", "avg_trust", "jerk_integral", "avg_clearance_m"):
+            assertPng(self, os.path.join(self.out, "figures", f"sensitivity_{key}.png"))
+        rows = readCsvRows(os.path.join(self.out, "paired_differences.csv"))
+        dense = {float(r["pilot_trust_coupling"]): r for r in rows
+                 if r["forest"] == "dense" and r["metric"] == "num_inputs"}
+        self.assertEqual(sorted(dense), [0.0, 1.0, 3.0])
+        self.assertAlmostEqual(float(dense[3.0]["boot_ci95_low"]), -8.0)
+        self.assertAlmostEqual(float(dense[3.0]["boot_ci95_high"]), -6.0)
+
+
+TRUSTFLY = os.path.join(ROOT, "orchestration", "trustfly")
+
+# A stand-in for trustfly-mission: parses the flags, records them, writes metrics.json with
+# every METRIC_KEYS key (avg_trust_spread null for trust-unaware, as the runner writes it).
+FAKE_MISSION = r"""#!{python}
+import json, os, sys
+args = dict(zip(sys.argv[1::2], sys.argv[2::2]))
+out = args["--out"]
+os.makedirs(out, exist_ok=True)
+aware = args["--method"] == "trust-aware"
+pilot, seed = int(args["--pilot"]), int(args["--seed"])
+coupling = float(args["--pilot-trust-coupling"])
+m = {{"forest": args["--forest"], "method": args["--method"], "pilot": pilot, "seed": seed,
+     "reached_goal": True, "collisions": 0, "distance_m": 70.0, "duration_s": 50.0 - aware,
+     "avg_velocity_mps": 1.4, "jerk_integral": 40.0, "num_inputs": 40 - aware * (1 + coupling),
+     "avg_trust": 0.7 + 0.1 * aware, "min_clearance_m": 0.5, "planner_cycle_ms_p50": 2.0,
+     "planner_cycle_ms_p99": 5.0, "pilot_style": args["--pilot-style"],
+     "pilot_trust_coupling": coupling, "avg_trust_spread": 0.02 if aware else None}}
+for k in ["avg_pilot_trust", "avg_safety", "avg_visibility", "avg_performance",
+          "avg_capability", "avg_lambda_t", "avg_lambda_o", "lambda_o_coverage",
+          "avg_safety_distance_m", "trust_decided_share", "obstacle_active_share",
+          "avg_clearance_m", "clearance_p10_m", "avg_intent_distance_m"]:
+    m[k] = 0.5
+with open(os.path.join(out, "metrics.json"), "w") as f:
+    json.dump(m, f)
+with open(os.path.join(out, "argv.txt"), "w") as f:
+    f.write(" ".join(sys.argv[1:]))
+"""
+
+
+class ExperimentCliTest(unittest.TestCase):
+
+    def runTrustfly(self, *args, build_dir=None):
+        env = dict(os.environ, MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1")
+        env.setdefault("MPLCONFIGDIR", tempfile.mkdtemp(prefix="mpl-"))
+        if build_dir:
+            env["TRUSTFLY_BUILD_DIR"] = build_dir
+        return subprocess.run([sys.executable, TRUSTFLY, "experiment", *args],
+                              capture_output=True, text=True, env=env, timeout=180)
+
+    def test_report_on_missing_folder_exits_2(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            res = self.runTrustfly("--report", os.path.join(tmp, "absent"))
+            self.assertEqual(res.returncode, 2, res.stdout + res.stderr)
+            self.assertIn("flights.csv not found", res.stdout + res.stderr)
+            res = self.runTrustfly("--report", tmp)  # a folder without flights.csv
+            self.assertEqual(res.returncode, 2)
+
+    def test_bad_factor_values_exit_2(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            for args in (["--seeds", "0"], ["--pilot-styles", "bold"], ["--couplings", "-1"],
+                         ["--couplings", "x"], ["--distributed", "--couplings", "0,1"]):
+                res = self.runTrustfly("--no-build", "--out", tmp, *args)
+                self.assertEqual(res.returncode, 2, f"{args}: {res.stdout}{res.stderr}")
+            self.assertEqual(os.listdir(tmp), [])  # rejected before anything is written
+
+    def test_grid_folders_flights_csv_experiment_json_and_report(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            # GIVEN a stand-in trustfly-mission in a build tree of its own
+            build = os.path.join(tmp, "build")
+            mission = os.path.join(build, "services", "mission", "trustfly-mission")
+            os.makedirs(os.path.dirname(mission))
+            with open(mission, "w") as f:
+                f.write(FAKE_MISSION.format(python=sys.executable))
+            os.chmod(mission, 0o755)
+            out = os.path.join(tmp, "out")
+            # WHEN 2 pilots x 2 seeds x couplings 0, 1 x 2 methods fly in the sparse forest
+            res = self.runTrustfly("--no-build", "--operators", "2", "--forests", "sparse",
+                                   "--seeds", "2", "--couplings", "0,1", "--jobs", "2", "--out",
+                                   out, build_dir=build)
+            self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+            # THEN the folders follow flightDirName, seeds p and p + 100
+            expected = {rd.flightDirName("sparse", m, p, s, "gap", c)
+                        for m in rd.METHODS for p in (1, 2) for s in (p, p + 100)
+                        for c in (0.0, 1.0)}
+            self.assertEqual(set(os.listdir(os.path.join(out, "flights"))), expected)
+            self.assertIn("sparse_trust-aware_p2_s102_c0", expected)
+            with open(os.path.join(out, "flights", "sparse_trust-aware_p2_s102_c0",
+                                   "argv.txt")) as f:
+                argv = f.read().split()
+            self.assertEqual(argv[argv.index("--seed") + 1], "102")
+            self.assertEqual(argv[argv.index("--pilot-style") + 1], "gap")
+            self.assertEqual(argv[argv.index("--pilot-trust-coupling") + 1], "0")
+            # flights.csv has every column, the null read back as NaN
+            with open(os.path.join(out, "flights.csv")) as f:
+                self.assertEqual(next(csv.reader(f)), rd.FLIGHT_COLUMNS)
+            rows = rd.loadFlights(os.path.join(out, "flights.csv"))
+            self.assertEqual(len(rows), 16)
+            self.assertTrue(all(math.isnan(r["avg_trust_spread"]) for r in rows
+                                if r["method"] == "trust-unaware"))
+            with open(os.path.join(out, "experiment.json")) as f:
+                info = json.load(f)
+            self.assertEqual((info["flights"], info["completed"], info["failed"]), (16, 16, 0))
+            self.assertEqual(info["factors"]["seeds"], {"1": [1, 101], "2": [2, 102]})
+            self.assertEqual(info["factors"]["pilot_trust_couplings"], [0.0, 1.0])
+            self.assertEqual([c["flights"] for c in info["cells"]], [8, 8])
+            self.assertGreaterEqual(info["wall_time_s"], 0.0)
+            # the report pairs the 4 (pilot, seed) per coupling: inputs d = -(1 + c)
+            paired = {(float(r["pilot_trust_coupling"]), r["metric"]): r
+                      for r in readCsvRows(os.path.join(out, "paired_differences.csv"))}
+            self.assertEqual(int(paired[(0.0, "num_inputs")]["n"]), 4)
+            self.assertAlmostEqual(float(paired[(1.0, "num_inputs")]["mean_diff"]), -2.0)
+            with open(os.path.join(out, "table3.md")) as f:
+                self.assertIn("## Sensitivity to the pilot's trust coupling", f.read())
+            # and --report rebuilds it from flights.csv alone
+            os.remove(os.path.join(out, "table3.md"))
+            res = self.runTrustfly("--report", out)
+            self.assertEqual(res.returncode, 0, res.stdout + res.stderr)
+            self.assertTrue(os.path.isfile(os.path.join(out, "table3.md")))
 
 
 if __name__ == "__main__":
