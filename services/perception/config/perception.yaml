@@ -24,7 +24,10 @@ perception:
     unknown_as: free               # free | occupied
     unknown_near_obstacle_m: 0.3   # with free: unknown voxels this close to an obstacle count as
                                    # occupied in the ESDF (a trunk's unseen side); 0 = off
-    ground_as_obstacle: true
+    ground_as_obstacle: false      # true: the ESDF is min(EDT, z - ground_z_m). false: obstacles
+                                   # only (the trees as perceived), what the trust model's S and F
+                                   # measure; the planner keeps the altitude band itself. Ground
+                                   # returns (within ground_hit_tolerance_m) are never hits.
     ground_z_m: 0.0
     ground_hit_tolerance_m: 0.05
     max_distance_m: 10.0           # ESDF clamp [m]; the EDT is exact up to it (no truncation)

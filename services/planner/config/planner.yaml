@@ -7,6 +7,8 @@ planner:
   brake_duration_min_s: 0.6          # shortest braking trajectory tried (last fallback)
   emergency_brake: true              # no brake passes the hard check: publish the one with the
                                      # largest min ESDF distance (never keep the old plan)
+  ground_z_m: 0.0                    # the ground plane: the ESDF holds the trees only, so the
+                                     # planner adds the ground to J_o and to brake clearances
   brakeable_within_s: 1.0            # a shorter plan must end where a checked brake is safe
                                      # (else brake now); 0 = off
 
@@ -40,7 +42,10 @@ planner:
   selection:                         # eq. (25)
     current_trajectory_weight_per_m: 1.0   # w_L
     human_primitive_weight_per_m: 2.0      # w_U
-    trust_weight: 2.0                      # w_T
+    trust_weight: 8.0                      # w_T = w_U x 0.1 m / 0.025: the median spread of
+                                           # T(xi) over the evaluated candidates (0.025, dense
+                                           # forest) is worth 0.1 m of Frechet distance to the
+                                           # pilot's primitive (services/planner/README.md)
     frechet_dt_s: 0.1
     current_trajectory_horizon_s: 2.0
     max_trust_evaluations: 200
@@ -55,6 +60,7 @@ planner:
     feasibility_weight: 1000.0       # lambda_d
     altitude_weight: 10000.0         # lambda_z (altitude band, our addition)
     altitude_margin_m: 0.1
+    ground_threshold_m: 0.5          # Xi_thr of the ground plane in J_o (fixed: not trust-dependent)
     feasibility_fraction: 0.9        # 90 % of the limits (sec. 5.2.4)
     max_iterations: 60
     memory: 8
@@ -69,3 +75,5 @@ planner:
     obstacle_weight_slope: 20.0      # k2
     trust_low: 0.6                   # T_L
     trust_high: 0.9                  # T_H
+    safety_distance_gain_m: 0.3      # Delta_Xi: Xi_thr = obstacle_threshold_m + Delta_Xi /
+                                     # (1 + exp(k2 (T - T_L))); 0.5 m at high trust, 0.8 m at low

@@ -88,6 +88,7 @@ TEST(LocalMapper, GivenRayCastScansOfAnalyticWorldWhenEsdfComputedThenObservedFr
                      {{4.2, 4.6}, 0.3, -1.0, 3.5}};
   world.boxes = {{Eigen::Vector3d(3.0, 3.0, 1.2), Eigen::Vector3d(0.4, 0.3, 0.5), 0.5}};
   LocalMapper::Config cfg = smallConfig();
+  cfg.ground_as_obstacle = true;  // the field with the analytic ground plane
   LocalMapper mapper(cfg);
   mapper.recenter(Eigen::Vector3d(3.2, 3.2, 1.0));
   double stamp = 0.0;
@@ -248,6 +249,7 @@ TEST(LocalMapper, GivenScrollsAndCloudsWhenEsdfComputedThenItIsTheEdtOfTheVoxelS
   world.cylinders = {{{1.6, 1.5}, 0.25, -1.0, 3.5}, {{3.0, -0.8}, 0.3, -1.0, 3.5}};
   for (const char* policy : {"free", "occupied"}) {
     LocalMapper::Config cfg = smallConfig();
+    cfg.ground_as_obstacle = true;  // the field with the analytic ground plane
     cfg.unknown_as = policy;
     cfg.unknown_near_obstacle_m = 0.0;  // the plain policy (the next test covers the shadow)
     LocalMapper mapper(cfg);
@@ -283,6 +285,7 @@ TEST(LocalMapper, GivenUnknownNearObstaclesWhenEsdfComputedThenItIsTheEdtOfTheSh
   World world;
   world.cylinders = {{{1.6, 1.5}, 0.25, -1.0, 3.5}, {{3.0, -0.8}, 0.3, -1.0, 3.5}};
   LocalMapper::Config cfg = smallConfig();
+  cfg.ground_as_obstacle = true;  // the field with the analytic ground plane
   cfg.unknown_near_obstacle_m = 0.3;
   LocalMapper mapper(cfg);
   ASSERT_NO_FATAL_FAILURE(scanWhileScrolling(world, 4, &mapper));
@@ -535,9 +538,39 @@ TEST(LocalMapper, GivenPaddedPointLayoutWhenIntegratedThenResultEqualsPackedLayo
   EXPECT_EQ(a.stats().voxel_visits, b.stats().voxel_visits);
 }
 
+TEST(LocalMapper, GivenGroundReturnsWhenGroundIsNotAnObstacleThenTheEsdfHoldsNoGround) {
+  // GIVEN the default config (the ESDF holds obstacles only) and a cloud of ground returns
+  LocalMapper::Config cfg = smallConfig();
+  ASSERT_FALSE(cfg.ground_as_obstacle);
+  LocalMapper mapper(cfg);
+  std::vector<float> points;
+  for (double x = 0.5; x < 2.5; x += 0.05) {
+    for (double y = -1.0; y < 1.0; y += 0.05) {
+      points.insert(points.end(), {float(x), float(y), 0.01f});
+    }
+  }
+  PointCloudInput cloud;
+  cloud.sensor_origin_W = Eigen::Vector3d(0.0, 0.0, 1.0);
+  cloud.points_xyz = points.data();
+  cloud.num_points = points.size() / 3;
+  std::string error;
+  ASSERT_TRUE(mapper.integrate(cloud, &error)) << error;
+  std::vector<float> esdf(mapper.numVoxels());
+  ASSERT_TRUE(mapper.computeEsdf(esdf.data(), esdf.size()));
+  EsdfView view(esdf.data(), mapper.size(), mapper.origin(), mapper.resolution());
+  // THEN no voxel is occupied and the distance just above the ground is the clamp
+  for (const float v : esdf) {
+    ASSERT_EQ(v, static_cast<float>(cfg.max_distance_m));
+  }
+  double d = 0.0;
+  ASSERT_TRUE(view.distance({1.0, 0.0, 0.2}, &d));
+  EXPECT_EQ(d, cfg.max_distance_m);
+}
+
 TEST(LocalMapper, GivenEmptyMapWhenEsdfComputedThenGroundIsAnalyticAndUnknownPolicyApplies) {
   for (const char* policy : {"free", "occupied"}) {
     LocalMapper::Config cfg = smallConfig();
+    cfg.ground_as_obstacle = true;  // the field with the analytic ground plane
     cfg.unknown_as = policy;
     LocalMapper mapper(cfg);
     std::vector<float> esdf(mapper.numVoxels());

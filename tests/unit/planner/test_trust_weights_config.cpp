@@ -62,6 +62,29 @@ TEST(TrustWeights, TrustUnawareModeHasNoAdjustment) {
                    trustAwareWeights(c, 0.0, true).obstacle);
 }
 
+TEST(TrustWeights, SafetyDistanceFollowsTrustLikeTheObstacleWeight) {
+  // Xi_thr = Xi_0 + Delta_Xi / (1 + exp(k2 (T - T_L))): half the gain at T_L, the whole gain at
+  // very low trust, none at very high trust; the baseline keeps Xi_0.
+  TrustWeightConfig c;
+  c.safety_distance_gain_m = 0.3;
+  const double xi0 = 0.5;
+  EXPECT_NEAR(trustAwareWeights(c, c.trust_low, true, xi0).safety_distance_m, xi0 + 0.15, 1e-12);
+  EXPECT_NEAR(trustAwareWeights(c, -1e6, true, xi0).safety_distance_m, xi0 + 0.3, 1e-12);
+  EXPECT_NEAR(trustAwareWeights(c, 1e6, true, xi0).safety_distance_m, xi0, 1e-12);
+  for (const double T : {0.3, 0.55, 0.7, 0.95}) {
+    const double low = 1.0 / (1.0 + std::exp(c.obstacle_weight_slope * (T - c.trust_low)));
+    EXPECT_NEAR(trustAwareWeights(c, T, true, xi0).safety_distance_m, xi0 + 0.3 * low, 1e-12);
+    EXPECT_DOUBLE_EQ(trustAwareWeights(c, T, false, xi0).safety_distance_m, xi0);
+  }
+  // Monotone: lower trust never shortens the safety distance.
+  double previous = trustAwareWeights(c, 1.2, true, xi0).safety_distance_m;
+  for (double T = 1.2; T >= 0.0; T -= 0.05) {
+    const double xi = trustAwareWeights(c, T, true, xi0).safety_distance_m;
+    EXPECT_GE(xi, previous);
+    previous = xi;
+  }
+}
+
 std::string errorOf(const std::string& yaml) {
   try {
     plannerConfigFromYaml(YAML::Load(yaml));
@@ -80,8 +103,12 @@ TEST(PlannerConfig, ObstacleGainNotAboveTimeGainIsAnErrorNamingTheKey) {
   // THEN loading fails naming the key
   EXPECT_NE(equal.find("planner.trust_weights.obstacle_weight_gain"), std::string::npos) << equal;
   EXPECT_NE(below.find("planner.trust_weights.obstacle_weight_gain"), std::string::npos) << below;
-  // AND Lambda_o > Lambda_t loads
+  // AND Lambda_o > Lambda_t loads, and so does a planner without trust-dependent weights
   EXPECT_EQ(errorOf("trust_weights: {time_weight_gain: 50.0, obstacle_weight_gain: 51.0}"), "");
+  EXPECT_EQ(errorOf("trust_weights: {time_weight_gain: 0.0, obstacle_weight_gain: 0.0}"), "");
+  EXPECT_NE(errorOf("trust_weights: {safety_distance_gain_m: -0.1}")
+                .find("planner.trust_weights.safety_distance_gain_m"),
+            std::string::npos);
 }
 
 TEST(PlannerConfig, UnknownOutOfRangeAndBadChoiceAreErrorsNamingTheKey) {

@@ -63,6 +63,58 @@ void MetricsRecorder::onClearance(double clearance_m) {
   }
 }
 
+void MetricsRecorder::onDiagnostics(const CycleDiagnostics& d) {
+  if (reached_) {
+    return;
+  }
+  if (std::isfinite(d.safety) && std::isfinite(d.visibility)) {
+    sum_safety_ += d.safety;
+    sum_visibility_ += d.visibility;
+    ++n_factors_;
+  }
+  if (std::isfinite(d.performance) && std::isfinite(d.capability)) {
+    sum_performance_ += d.performance;
+    sum_capability_ += d.capability;
+    ++n_performance_;
+  }
+  if (d.planned) {
+    sum_lambda_t_ += d.lambda_t;
+    sum_lambda_o_ += d.lambda_o;
+    sum_safety_distance_ += d.safety_distance_m;
+    lambda_o_.push_back(d.lambda_o);
+    if (std::isfinite(d.trust_spread)) {
+      sum_spread_ += d.trust_spread;
+      ++n_spread_;
+    }
+    if (d.selected) {
+      ++n_selected_;
+      n_trust_decided_ += d.trust_decided ? 1u : 0u;
+      if (std::isfinite(d.intent_distance_m)) sum_intent_ += d.intent_distance_m;
+    }
+    optimizer_samples_ += static_cast<std::uint64_t>(std::max(d.optimizer_samples, 0));
+    obstacle_active_samples_ += static_cast<std::uint64_t>(std::max(d.obstacle_active_samples, 0));
+  }
+  if (std::isfinite(d.clearance_m)) {
+    clearance_.push_back(d.clearance_m);
+  }
+}
+
+void setRowDiagnostics(const CycleDiagnostics& d, TimelineRow* row) {
+  constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+  row->safety = d.safety;
+  row->visibility = d.visibility;
+  row->performance = d.performance;
+  row->capability = d.capability;
+  row->safety_distance_m = d.planned ? d.safety_distance_m : kNan;
+  row->trust_spread = d.planned ? d.trust_spread : kNan;
+  row->trust_decided = d.trust_decided ? 1 : 0;
+  row->obstacle_active_share =
+      d.optimizer_samples > 0
+          ? static_cast<double>(d.obstacle_active_samples) / d.optimizer_samples
+          : kNan;
+  row->intent_distance_m = d.selected ? d.intent_distance_m : kNan;
+}
+
 double percentile(std::vector<double> values, double q) {
   if (values.empty()) {
     return std::numeric_limits<double>::quiet_NaN();
@@ -94,6 +146,31 @@ FlightMetrics MetricsRecorder::finish(const FlightIdentity& id) const {
   m.fallback_primitive = fallback_primitive_;
   m.fallback_brake = fallback_brake_;
   m.stale_esdf_cycles = stale_;
+  constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+  auto mean = [kNan](double sum, std::uint64_t n) {
+    return n > 0 ? sum / static_cast<double>(n) : kNan;
+  };
+  m.avg_safety = mean(sum_safety_, n_factors_);
+  m.avg_visibility = mean(sum_visibility_, n_factors_);
+  m.avg_performance = mean(sum_performance_, n_performance_);
+  m.avg_capability = mean(sum_capability_, n_performance_);
+  const auto planned = static_cast<std::uint64_t>(lambda_o_.size());
+  m.avg_lambda_t = mean(sum_lambda_t_, planned);
+  m.avg_lambda_o = mean(sum_lambda_o_, planned);
+  m.avg_safety_distance_m = mean(sum_safety_distance_, planned);
+  m.lambda_o_coverage =
+      planned > 0 && lambda_o_span_ > 0.0
+          ? (percentile(lambda_o_, 95.0) - percentile(lambda_o_, 5.0)) / lambda_o_span_
+          : 0.0;
+  m.avg_trust_spread = mean(sum_spread_, n_spread_);
+  m.trust_decided_share = mean(static_cast<double>(n_trust_decided_), n_selected_);
+  m.obstacle_active_share =
+      mean(static_cast<double>(obstacle_active_samples_), optimizer_samples_);
+  double clearance_sum = 0.0;
+  for (const double c : clearance_) clearance_sum += c;
+  m.avg_clearance_m = mean(clearance_sum, clearance_.size());
+  m.clearance_p10_m = percentile(clearance_, 10.0);
+  m.avg_intent_distance_m = mean(sum_intent_, n_selected_);
   return m;
 }
 
@@ -136,7 +213,23 @@ std::string metricsJson(const FlightMetrics& m) {
     << "  \"fallback_primitive\": " << m.fallback_primitive << ",\n"
     << "  \"fallback_brake\": " << m.fallback_brake << ",\n"
     << "  \"stale_esdf_cycles\": " << m.stale_esdf_cycles << ",\n"
-    << "  \"avg_pilot_trust\": " << num(m.avg_pilot_trust, 9) << "\n"
+    << "  \"avg_pilot_trust\": " << num(m.avg_pilot_trust, 9) << ",\n"
+    << "  \"pilot_style\": \"" << m.id.pilot_style << "\",\n"
+    << "  \"pilot_trust_coupling\": " << num(m.id.pilot_trust_coupling, 9) << ",\n"
+    << "  \"avg_safety\": " << num(m.avg_safety, 9) << ",\n"
+    << "  \"avg_visibility\": " << num(m.avg_visibility, 9) << ",\n"
+    << "  \"avg_performance\": " << num(m.avg_performance, 9) << ",\n"
+    << "  \"avg_capability\": " << num(m.avg_capability, 9) << ",\n"
+    << "  \"avg_lambda_t\": " << num(m.avg_lambda_t, 9) << ",\n"
+    << "  \"avg_lambda_o\": " << num(m.avg_lambda_o, 9) << ",\n"
+    << "  \"lambda_o_coverage\": " << num(m.lambda_o_coverage, 9) << ",\n"
+    << "  \"avg_safety_distance_m\": " << num(m.avg_safety_distance_m, 9) << ",\n"
+    << "  \"avg_trust_spread\": " << num(m.avg_trust_spread, 9) << ",\n"
+    << "  \"trust_decided_share\": " << num(m.trust_decided_share, 9) << ",\n"
+    << "  \"obstacle_active_share\": " << num(m.obstacle_active_share, 9) << ",\n"
+    << "  \"avg_clearance_m\": " << num(m.avg_clearance_m, 9) << ",\n"
+    << "  \"clearance_p10_m\": " << num(m.clearance_p10_m, 9) << ",\n"
+    << "  \"avg_intent_distance_m\": " << num(m.avg_intent_distance_m, 9) << "\n"
     << "}\n";
   return o.str();
 }
@@ -157,7 +250,8 @@ void writeTimelineCsv(const std::string& path, const std::vector<TimelineRow>& r
   std::ofstream out = openOut(path);
   out << "t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,yaw_rad,cmd_vx_mps,cmd_wz_radps,cmd_vz_mps,"
          "input_count,trust,pilot_trust,lambda_t,lambda_o,planner_ms,clearance_m,collisions,"
-         "failsafe\n";
+         "failsafe,safety,visibility,performance,capability,safety_distance_m,trust_spread,"
+         "trust_decided,obstacle_active_share,intent_distance_m\n";
   for (const auto& r : rows) {
     out << csvNum(r.t_s, 9) << ',' << csvNum(r.position_W.x(), 9) << ','
         << csvNum(r.position_W.y(), 9) << ',' << csvNum(r.position_W.z(), 9) << ','
@@ -166,7 +260,11 @@ void writeTimelineCsv(const std::string& path, const std::vector<TimelineRow>& r
         << ',' << csvNum(r.command.y()) << ',' << csvNum(r.command.z()) << ',' << r.input_count
         << ',' << csvNum(r.trust) << ',' << csvNum(r.pilot_trust) << ',' << csvNum(r.lambda_t)
         << ',' << csvNum(r.lambda_o) << ',' << csvNum(r.planner_ms) << ','
-        << csvNum(r.clearance_m) << ',' << r.collisions << ',' << (r.failsafe ? 1 : 0) << '\n';
+        << csvNum(r.clearance_m) << ',' << r.collisions << ',' << (r.failsafe ? 1 : 0) << ','
+        << csvNum(r.safety) << ',' << csvNum(r.visibility) << ',' << csvNum(r.performance) << ','
+        << csvNum(r.capability) << ',' << csvNum(r.safety_distance_m) << ','
+        << csvNum(r.trust_spread) << ',' << r.trust_decided << ','
+        << csvNum(r.obstacle_active_share) << ',' << csvNum(r.intent_distance_m) << '\n';
   }
 }
 

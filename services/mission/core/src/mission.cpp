@@ -4,7 +4,11 @@
 #include "trustfly/common/wire_time.hpp"
 #include "trustfly/simulator/forest_generator.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace trustfly::mission {
@@ -33,6 +37,64 @@ MissionConfigs loadMissionConfigs(const std::string& root) {
   c.pilots = op::loadPilotProfiles(root + "/services/operator/config/pilots.yaml");
   c.loop = loadLoopConfig(root + "/services/mission/config/mission.yaml");
   return c;
+}
+
+std::vector<ScriptedCommand> loadCommandScript(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    throw std::invalid_argument(path + ": cannot read the command script");
+  }
+  std::vector<ScriptedCommand> script;
+  std::string line;
+  for (int line_no = 1; std::getline(in, line); ++line_no) {
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#' || std::isalpha(static_cast<unsigned char>(line[first]))) {
+      continue;
+    }
+    std::istringstream fields(line);
+    ScriptedCommand c;
+    char comma1 = 0, comma2 = 0, comma3 = 0;
+    fields >> c.t_s >> comma1 >> c.forward_mps >> comma2 >> c.yaw_rate_radps >> comma3 >>
+        c.vertical_mps;
+    bool parsed = !fields.fail();
+    bool finite_heading = true;
+    char comma4 = 0;
+    if (parsed && (fields >> comma4)) {
+      fields >> c.heading_rad;
+      parsed = comma4 == ',' && !fields.fail();
+      finite_heading = std::isfinite(c.heading_rad);
+    }
+    std::string rest;
+    fields.clear();
+    fields >> rest;
+    const bool finite = std::isfinite(c.t_s) && std::isfinite(c.forward_mps) &&
+                        std::isfinite(c.yaw_rate_radps) && std::isfinite(c.vertical_mps) &&
+                        finite_heading;
+    if (!parsed || comma1 != ',' || comma2 != ',' || comma3 != ',' || !rest.empty() || !finite) {
+      throw std::invalid_argument(path + ":" + std::to_string(line_no) +
+                                  ": expected t_s,forward_mps,yaw_rate_radps,vertical_mps"
+                                  "[,heading_rad] (finite numbers)");
+    }
+    if (!script.empty() && !(c.t_s > script.back().t_s)) {
+      throw std::invalid_argument(path + ":" + std::to_string(line_no) +
+                                  ": times must increase strictly");
+    }
+    script.push_back(c);
+  }
+  if (script.empty()) {
+    throw std::invalid_argument(path + ": the command script has no command");
+  }
+  return script;
+}
+
+ScriptedCommand scriptedStick(const ScriptedCommand& step, double yaw_rad) {
+  ScriptedCommand stick = step;
+  if (std::isfinite(step.heading_rad) && std::isfinite(yaw_rad)) {
+    const double error = std::remainder(step.heading_rad - yaw_rad, 2.0 * M_PI);
+    const double limit = std::abs(step.yaw_rate_radps);
+    stick.yaw_rate_radps = std::clamp(kScriptHeadingGainPerS * error, -limit, limit);
+  }
+  return stick;
 }
 
 planner::PlannerMode parseMethod(const std::string& method) {
@@ -81,9 +143,17 @@ MissionResult runBatchMission(const MissionSetup& setup, const MissionConfigs& c
   planner::PlannerConfig planner_config = configs.planner;
   planner_config.mode = parseMethod(setup.id.method);
   PlannerStage planner(planner_config, loop.planner_stage, configs.trust);
+  op::PilotConfig pilot_config = configs.pilot;
+  pilot_config.style = op::parsePilotStyle(setup.id.pilot_style);
+  pilot_config.trust_coupling = setup.id.pilot_trust_coupling;
   op::SyntheticPilot pilot(configs.pilots[static_cast<size_t>(setup.id.pilot - 1)], result.world,
-                           setup.id.seed, configs.pilot);
+                           setup.id.seed, pilot_config);
   MetricsRecorder recorder(setup.goal_x_m > 0.0 ? setup.goal_x_m : result.world.length_m);
+  if (planner_config.mode == planner::PlannerMode::kTrustAware) {
+    recorder.setLambdaObstacleSpan(planner_config.trust_weights.obstacle_weight_gain);
+  }
+  const bool pinned = std::isfinite(setup.trust_pin);
+  std::size_t script_step = 0;  // next script command to take
   simulator::DepthFrame frame;
 
   const int steps_per_state =
@@ -112,17 +182,43 @@ MissionResult runBatchMission(const MissionSetup& setup, const MissionConfigs& c
           perception.computeEsdf(cloud_stamp_s, n, esdf.data(), esdf.size(), &meta)) {
         have_esdf = view.reset(esdf.data(), meta.size, meta.origin_W, meta.resolution_m);
       }
-      const TrustSnapshot& t = trust.sample(state.time_s, n, state, have_esdf ? &view : nullptr);
-      recorder.onTrust(t.trust);
+      const TrustSnapshot& estimate =
+          trust.sample(state.time_s, n, state, have_esdf ? &view : nullptr);
+      recorder.onTrust(estimate.trust);
+      TrustSnapshot pinned_trust;
+      if (pinned) {
+        pinned_trust = estimate;
+        pinned_trust.trust = setup.trust_pin;
+      }
+      const TrustSnapshot& t = pinned ? pinned_trust : estimate;
 
-      op::VehicleObservation obs;
-      obs.stamp_s = state.time_s;
-      obs.position_W = state.position_W;
-      obs.velocity_W = state.velocity_W;
-      obs.yaw_rad = state.yaw_rad;
-      const op::StickCommand stick = pilot.update(state.time_s, obs);
-      recorder.onInputs(pilot.inputCount());
-      recorder.onPilotTrust(pilot.trust());
+      op::StickCommand stick;
+      std::uint64_t inputs = 0;
+      double pilot_trust = std::numeric_limits<double>::quiet_NaN();
+      if (setup.script.empty()) {
+        op::VehicleObservation obs;
+        obs.stamp_s = state.time_s;
+        obs.position_W = state.position_W;
+        obs.velocity_W = state.velocity_W;
+        obs.yaw_rad = state.yaw_rad;
+        stick = pilot.update(state.time_s, obs);
+        inputs = pilot.inputCount();
+        pilot_trust = pilot.trust();
+        recorder.onPilotTrust(pilot_trust);
+      } else {
+        while (script_step < setup.script.size() &&
+               setup.script[script_step].t_s <= state.time_s + 1e-9) {
+          ++script_step;
+        }
+        if (script_step > 0) {
+          const ScriptedCommand c = scriptedStick(setup.script[script_step - 1], state.yaw_rad);
+          stick.forward_mps = c.forward_mps;
+          stick.yaw_rate_radps = c.yaw_rate_radps;
+          stick.vertical_mps = c.vertical_mps;
+        }
+        inputs = script_step;
+      }
+      recorder.onInputs(inputs);
 
       planner::UnicycleCommand command;
       command.forward_velocity_mps = stick.forward_mps;
@@ -131,6 +227,9 @@ MissionResult runBatchMission(const MissionSetup& setup, const MissionConfigs& c
       const CycleOutput& out = planner.cycle(state.time_s, state, have_esdf ? &view : nullptr,
                                              meta.stamp_s, command, t);
       recorder.onPlannerCycle(out.status.total_ms, static_cast<int>(out.result));
+      const CycleDiagnostics diagnostics =
+          cycleDiagnostics(estimate, out, sim.clearance());
+      recorder.onDiagnostics(diagnostics);
       if (out.has_trajectory) {
         sim.setTrajectory(out.trajectory, &error);
       }
@@ -142,15 +241,16 @@ MissionResult runBatchMission(const MissionSetup& setup, const MissionConfigs& c
         row.velocity_W = state.velocity_W;
         row.yaw_rad = state.yaw_rad;
         row.command = {stick.forward_mps, stick.yaw_rate_radps, stick.vertical_mps};
-        row.input_count = pilot.inputCount();
-        row.trust = t.trust;
-        row.pilot_trust = pilot.trust();
+        row.input_count = inputs;
+        row.trust = estimate.trust;
+        row.pilot_trust = pilot_trust;
         row.lambda_t = out.status.lambda_time;
         row.lambda_o = out.status.lambda_obstacle;
         row.planner_ms = out.status.total_ms;
         row.clearance_m = sim.clearance();
         row.collisions = sim.collisionCount();
         row.failsafe = state.failsafe_hover;
+        setRowDiagnostics(diagnostics, &row);
         recorder.addRow(row);
       }
     }

@@ -60,6 +60,7 @@ const TrustSnapshot& TrustEstimator::sample(double t_s, std::uint64_t sequence,
     ++snapshot_.skipped_samples;  // non-finite or out-of-range factors never reach the filter
     return snapshot_;
   }
+  snapshot_.has_sample = true;
   snapshot_.safety = f->safety;
   snapshot_.visibility = f->visibility;
   snapshot_.is_update = u.updated;
@@ -126,6 +127,38 @@ double TrustModelPredictor::predictNode(int node, int parent,
                              node_samples.position_W.data(), node_samples.velocity_W.data(),
                              node_samples.yaw_rad.data(), node_samples.size(), *field_, &out);
   return out.averageTrust();
+}
+
+CycleDiagnostics cycleDiagnostics(const TrustSnapshot& trust, const CycleOutput& out,
+                                  double clearance_m) {
+  CycleDiagnostics d;
+  if (trust.has_sample) {
+    d.safety = trust.safety;
+    d.visibility = trust.visibility;
+  }
+  if (trust.k > 0) {
+    d.performance = trust.performance;
+    d.capability = trust.capability;
+  }
+  d.clearance_m = clearance_m;
+  const planner::PlannerStatus& s = out.status;
+  d.planned = out.result != CycleResult::kStaleEsdf && s.error != planner::PlanError::kInvalidInput &&
+              s.error != planner::PlanError::kNoField;
+  if (!d.planned) {
+    return d;
+  }
+  d.lambda_t = s.lambda_time;
+  d.lambda_o = s.lambda_obstacle;
+  d.safety_distance_m = s.safety_distance_m;
+  d.trust_spread = s.trust_spread;
+  d.selected = s.selected_node > 0;
+  d.trust_decided = s.trust_decided;
+  d.intent_distance_m = s.frechet_human_m;
+  if (s.optimized) {
+    d.optimizer_samples = s.optimizer_terms.samples;
+    d.obstacle_active_samples = s.optimizer_terms.obstacle_active_samples;
+  }
+  return d;
 }
 
 PlannerStage::PlannerStage(const planner::PlannerConfig& planner, const PlannerStageConfig& stage,

@@ -222,7 +222,6 @@ bool LocalMapper::integrate(const PointCloudInput& cloud, std::string* error) {
   const float min_range = static_cast<float>(config_.min_range_m);
   const float ground_hit_z =
       static_cast<float>(config_.ground_z_m + config_.ground_hit_tolerance_m);
-  const bool ground = config_.ground_as_obstacle;
 
   for (std::size_t k = 0; k < cloud.num_points; ++k) {
     ray_flags_[k] = 0;
@@ -240,7 +239,7 @@ bool LocalMapper::integrate(const PointCloudInput& cloud, std::string* error) {
     if (range > max_range) {
       end_W = origin_W + ray * (max_range / range);
       hit = false;
-    } else if (ground && end_W.z() <= ground_hit_z) {
+    } else if (end_W.z() <= ground_hit_z) {
       hit = false;  // the ground is analytic; its returns only clear space
     }
     const Eigen::Vector3f end_g = end_W * inv_res - offset_f;

@@ -117,9 +117,13 @@ void validatePlannerConfig(const PlannerConfig& c) {
   auto fail = [](const std::string& key, const std::string& why) {
     throw ConfigError("planner." + key + ": " + why);
   };
-  if (!(c.trust_weights.obstacle_weight_gain > c.trust_weights.time_weight_gain)) {
+  const bool no_trust_gains =
+      c.trust_weights.obstacle_weight_gain == 0.0 && c.trust_weights.time_weight_gain == 0.0;
+  if (!no_trust_gains &&
+      !(c.trust_weights.obstacle_weight_gain > c.trust_weights.time_weight_gain)) {
     fail("trust_weights.obstacle_weight_gain",
-         "must exceed time_weight_gain (Lambda_o > Lambda_t, paper sec. 5.3)");
+         "must exceed time_weight_gain (Lambda_o > Lambda_t, paper sec. 5.3; both 0 turns the "
+         "trust-dependent weights off)");
   }
   if (!(c.trust_weights.trust_low < c.trust_weights.trust_high)) {
     fail("trust_weights.trust_low", "must be below trust_high (T_L < T_H)");
@@ -317,8 +321,10 @@ bool Planner::optimizePath(int node, const StartState& start, const DistanceFiel
   optimizer_.setWeights(
       OptimizerWeights{lambda.time, lambda.obstacle, config_.optimizer.energy_weight,
                        config_.optimizer.feasibility_weight, config_.optimizer.altitude_weight});
+  optimizer_.setObstacleThreshold(lambda.safety_distance_m);
   const OptimizerResult opt = optimizer_.optimize();
   result->status.optimizer_terms = opt.final;
+  result->status.optimized = true;
   result->status.optimizer_iterations = opt.iterations;
   result->status.optimizer_converged = opt.converged;
   Trajectory trajectory = optimizer_.minco().toTrajectory(start.time_s);
@@ -477,9 +483,11 @@ PlanResult Planner::plan(const PlannerInput& input) {
     return result;
   }
   const bool trust_aware = config_.mode == PlannerMode::kTrustAware;
-  const TrustWeights lambda = trustAwareWeights(config_.trust_weights, input.trust, trust_aware);
+  const TrustWeights lambda = trustAwareWeights(config_.trust_weights, input.trust, trust_aware,
+                                                config_.optimizer.obstacle_threshold_m);
   status.lambda_time = lambda.time;
   status.lambda_obstacle = lambda.obstacle;
+  status.safety_distance_m = lambda.safety_distance_m;
 
   // Operator command within the envelope of SPEC 3.5 / Table 1.
   UnicycleCommand command;
@@ -607,6 +615,11 @@ PlanResult Planner::plan(const PlannerInput& input) {
             return distance_cost_[static_cast<size_t>(a)] < distance_cost_[static_cast<size_t>(b)];
           });
       double best_cost = std::numeric_limits<double>::infinity();
+      double trust_min = std::numeric_limits<double>::infinity();
+      double trust_max = -std::numeric_limits<double>::infinity();
+      // The choice without the trust term (w_T = 0) over the same eligible set, for the
+      // diagnostics: the nth_element above puts the distance minimum among them.
+      int best_by_distance = -1;
       // Tree form when the predictor has it: every tree edge is predicted once, continuing its
       // parent (candidates share their prefixes); same values as whole candidates.
       const bool tree_form = input.trust_predictor->beginTree(N);
@@ -630,6 +643,14 @@ PlanResult Planner::plan(const PlannerInput& input) {
         const double cost =
             distance_cost_[static_cast<size_t>(n)] - wT * (std::isfinite(trust) ? trust : 0.0);
         selection_cost_[static_cast<size_t>(n)] = cost;
+        if (std::isfinite(trust)) {
+          trust_min = std::min(trust_min, trust);
+          trust_max = std::max(trust_max, trust);
+        }
+        if (best_by_distance < 0 || distance_cost_[static_cast<size_t>(n)] <
+                                        distance_cost_[static_cast<size_t>(best_by_distance)]) {
+          best_by_distance = n;
+        }
         if (cost < best_cost) {
           best_cost = cost;
           best = n;
@@ -637,6 +658,12 @@ PlanResult Planner::plan(const PlannerInput& input) {
         }
       }
       status.trust_evaluations = evaluate;
+      status.trust_spread = trust_max >= trust_min ? trust_max - trust_min : 0.0;
+      // Decided: the trust term made the choice worse by distance (a tie in distance is not a
+      // change of choice, whichever of the tied candidates comes first).
+      status.trust_decided = best > 0 && best_by_distance > 0 &&
+                             distance_cost_[static_cast<size_t>(best)] >
+                                 distance_cost_[static_cast<size_t>(best_by_distance)];
     } else {
       double best_cost = std::numeric_limits<double>::infinity();
       for (int n = 1; n < N; ++n) {

@@ -13,6 +13,10 @@ PlannerConfig plannerConfigFromYaml(const YAML::Node& planner_node) {
   r.read("brake_duration_min_s", &c.brake_duration_min_s, 0.1, 10.0);
   r.read("emergency_brake", &c.emergency_brake);
   r.read("brakeable_within_s", &c.brakeable_within_s, 0.0, 10.0);
+  double ground_z_m = 0.0;
+  r.read("ground_z_m", &ground_z_m, -100.0, 100.0);
+  c.optimizer.ground_z_m = ground_z_m;
+  c.safety.ground_z_m = ground_z_m;
 
   ConfigReader s = r.child("safety");
   s.read("vehicle_radius_m", &c.safety.vehicle_radius_m, 0.0, 2.0);
@@ -63,6 +67,7 @@ PlannerConfig plannerConfigFromYaml(const YAML::Node& planner_node) {
   o.read("feasibility_weight", &c.optimizer.feasibility_weight, 0.0, 1e12);
   o.read("altitude_weight", &c.optimizer.altitude_weight, 0.0, 1e12);
   o.read("altitude_margin_m", &c.optimizer.altitude_margin_m, 0.0, 5.0);
+  o.read("ground_threshold_m", &c.optimizer.ground_threshold_m, 0.0, 10.0);
   o.read("feasibility_fraction", &c.optimizer.feasibility_fraction, 0.1, 1.0);
   o.read("max_iterations", &c.optimizer.max_iterations, 1, 10000);
   o.read("memory", &c.optimizer.memory, 1, 64);
@@ -78,6 +83,7 @@ PlannerConfig plannerConfigFromYaml(const YAML::Node& planner_node) {
   w.read("obstacle_weight_slope", &c.trust_weights.obstacle_weight_slope, 0.0, 1e6);
   w.read("trust_low", &c.trust_weights.trust_low, 0.0, 10.0);
   w.read("trust_high", &c.trust_weights.trust_high, 0.0, 10.0);
+  w.read("safety_distance_gain_m", &c.trust_weights.safety_distance_gain_m, 0.0, 5.0);
   w.finish();
 
   r.finish();

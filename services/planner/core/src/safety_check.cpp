@@ -118,7 +118,7 @@ double SafetyChecker::minDistance(const DistanceField& field, const PieceCoeffs&
     const Eigen::Vector3d p = coeffs_W * kinematicBasis(t).col(0);
     double d = 0.0;
     if (!p.allFinite() || !field.distance(p, &d) || !std::isfinite(d)) return kNone;
-    lowest = std::min(lowest, d);
+    lowest = std::min({lowest, d, p.z() - config_.ground_z_m});
   }
   return lowest;
 }

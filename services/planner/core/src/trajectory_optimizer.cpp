@@ -9,11 +9,13 @@
 
 namespace trustfly::planner {
 
-TrustWeights trustAwareWeights(const TrustWeightConfig& config, double trust, bool trust_aware) {
+TrustWeights trustAwareWeights(const TrustWeightConfig& config, double trust, bool trust_aware,
+                               double base_safety_distance_m) {
   const double T = std::isfinite(trust) ? trust : 0.0;
   TrustWeights weights;
   weights.time = config.time_weight_base;
   weights.obstacle = config.obstacle_weight_base;
+  weights.safety_distance_m = base_safety_distance_m;
   if (trust_aware) {
     // eq. (38); the logistic is written with exp of a non-positive argument to avoid overflow.
     auto logistic = [](double x) {
@@ -21,8 +23,9 @@ TrustWeights trustAwareWeights(const TrustWeightConfig& config, double trust, bo
     };
     weights.time +=
         config.time_weight_gain * logistic(config.time_weight_slope * (T - config.trust_high));
-    weights.obstacle += config.obstacle_weight_gain *
-                        logistic(-config.obstacle_weight_slope * (T - config.trust_low));
+    const double low_trust = logistic(-config.obstacle_weight_slope * (T - config.trust_low));
+    weights.obstacle += config.obstacle_weight_gain * low_trust;
+    weights.safety_distance_m += config.safety_distance_gain_m * low_trust;
   }
   return weights;
 }
@@ -48,7 +51,7 @@ Eigen::Matrix<double, 6, 1> quinticBasis(double t, int d) {
 
 TrajectoryOptimizer::TrajectoryOptimizer(const OptimizerConfig& config,
                                          const OptimizerLimits& limits)
-    : config_(config), limits_(limits) {}
+    : config_(config), limits_(limits), obstacle_threshold_m_(config.obstacle_threshold_m) {}
 
 double TrajectoryOptimizer::tauToDuration(double tau) {
   return tau > 0.0 ? (0.5 * tau + 1.0) * tau + 1.0 : 1.0 / ((0.5 * tau - 1.0) * tau + 1.0);
@@ -103,6 +106,7 @@ void TrajectoryOptimizer::addSampledPenalties(Eigen::MatrixX3d* partial_c,
       const double t = step * j;
       const double w = (j == 0 || j == kappa) ? 0.5 : 1.0;  // trapezoidal rule
       const double dt_dT = static_cast<double>(j) / kappa;  // eq. (31)
+      ++terms->samples;
       Eigen::Matrix<double, 6, 1> beta[5];
       Eigen::Vector3d deriv[5];
       for (int d = 0; d < 5; ++d) {
@@ -115,11 +119,25 @@ void TrajectoryOptimizer::addSampledPenalties(Eigen::MatrixX3d* partial_c,
       Eigen::Vector3d gradient_W = Eigen::Vector3d::Zero();
       if (weights_.obstacle != 0.0 && field_ != nullptr &&
           field_->distanceAndGradient(deriv[0], &distance_m, &gradient_W)) {
-        const double violation = config_.obstacle_threshold_m - distance_m;
+        const double violation = obstacle_threshold_m_ - distance_m;
         if (violation > 0.0) {
           const double v2 = violation * violation;
           terms->obstacle += step * w * v2 * violation;
+          ++terms->obstacle_active_samples;
           const Eigen::Vector3d dJ_dp = -weights_.obstacle * step * w * 3.0 * v2 * gradient_W;
+          partial_c->block<6, 3>(6 * i, 0) += beta[0] * dJ_dp.transpose();
+          (*partial_T)(i) +=
+              weights_.obstacle * w * v2 * violation / kappa + dJ_dp.dot(deriv[1]) * dt_dT;
+        }
+      }
+      // The ground as an obstacle of J_o: distance z - ground_z, gradient +z.
+      if (weights_.obstacle != 0.0) {
+        const double violation = config_.ground_threshold_m - (deriv[0].z() - config_.ground_z_m);
+        if (violation > 0.0) {
+          const double v2 = violation * violation;
+          terms->obstacle += step * w * v2 * violation;
+          Eigen::Vector3d dJ_dp = Eigen::Vector3d::Zero();
+          dJ_dp.z() = -weights_.obstacle * step * w * 3.0 * v2;
           partial_c->block<6, 3>(6 * i, 0) += beta[0] * dJ_dp.transpose();
           (*partial_T)(i) +=
               weights_.obstacle * w * v2 * violation / kappa + dJ_dp.dot(deriv[1]) * dt_dT;

@@ -6,6 +6,7 @@
 
 #include "trustfly/common/esdf_view.hpp"
 #include "trustfly/common/vehicle_state.hpp"
+#include "trustfly/mission/metrics.hpp"
 #include "trustfly/perception/local_mapper.hpp"
 #include "trustfly/planner/planner.hpp"
 #include "trustfly/trust/trust_model.hpp"
@@ -53,6 +54,7 @@ struct TrustSnapshot {
   std::uint64_t sequence{0};
   int k{0};
   bool is_update{false};
+  bool has_sample{false};  // a sample has been accepted (safety and visibility are its S, F)
   double trust{0.5};
   double safety{1.0};
   double visibility{1.0};
@@ -132,6 +134,12 @@ struct CycleOutput {
   planner::PlannerStatus status;
   std::uint32_t stale_esdf_count{0};
 };
+
+// The diagnostics of one cycle (metrics.hpp) from the trust estimate the cycle sampled, the
+// planner's output and the executed path's clearance. The distributed sim builds the same from
+// the TrustState and PlannerStatus messages.
+CycleDiagnostics cycleDiagnostics(const TrustSnapshot& trust, const CycleOutput& out,
+                                  double clearance_m);
 
 class PlannerStage {
  public:

@@ -10,10 +10,13 @@
 // Voxel lattice: voxel g (integer, per axis) spans [g * res, (g + 1) * res) in the world frame,
 // centre (g + 0.5) * res; the same lattice as OctoMap at this resolution.
 //
-// Ground: the plane z = ground_z_m is an analytic obstacle (the vehicle flies at 0.3..2.7 m and
-// the sensor sees the ground). With ground_as_obstacle the ESDF is min(EDT of the sensed voxels,
-// z - ground_z_m), exact for the plane and negative below it; sensor returns within
-// ground_hit_tolerance_m of the plane are not integrated as hits (their rays still clear space).
+// Ground: the plane z = ground_z_m is known analytically (the vehicle flies at 0.3..2.7 m and
+// the sensor sees the ground). Sensor returns within ground_hit_tolerance_m of the plane are
+// never integrated as hits (their rays still clear space), so the ESDF measures the obstacles
+// that occlude and threaten (the trees as perceived), which is what the trust model's S and F
+// (eqs. 10-15) need; the planner keeps the ground and the altitude band as its own constraints.
+// With ground_as_obstacle the ESDF is min(EDT of the sensed voxels, z - ground_z_m) instead,
+// exact for the plane and negative below it.
 #pragma once
 
 #include <Eigen/Core>
@@ -105,8 +108,8 @@ class LocalMapper {
     // it, is unknown, and taking it as free let the vehicle graze trunks it flew around (the
     // forward camera sees 90 degrees; a trunk beside the vehicle is out of view). 0 = off.
     double unknown_near_obstacle_m{0.3};
-    // Ground plane as an analytic obstacle.
-    bool ground_as_obstacle{true};
+    // Ground plane in the ESDF as an analytic obstacle (its returns are never hits either way).
+    bool ground_as_obstacle{false};
     double ground_z_m{0.0};
     double ground_hit_tolerance_m{0.05};
     // ESDF values are clamped to [-max_distance_m, max_distance_m].

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -158,6 +159,13 @@ struct PlannerStatus {
   bool optimizer_converged{false};
   double lambda_time{0.0};
   double lambda_obstacle{0.0};
+  double safety_distance_m{0.0};  // Xi_thr of J_o this cycle (trust_weights.hpp)
+  // Selection diagnostics (trust-aware mode with a predictor; otherwise NaN / false):
+  // max - min of T(xi) over the evaluated candidates, and whether the trust term changed the
+  // choice (the selected candidate has a larger distance cost than the one w_T = 0 selects).
+  double trust_spread{std::numeric_limits<double>::quiet_NaN()};
+  bool trust_decided{false};
+  bool optimized{false};  // the optimiser ran this cycle (optimizer_terms are its final terms)
   bool start_snap_released{false};  // tree rebuilt with zero start snap (see plan())
   Fallback fallback{Fallback::kNone};
   // The brake published failed the hard check (start already inside the margin, or an obstacle

@@ -27,6 +27,9 @@ struct SafetyConfig {
   double local_map_half_extent_xy_m{6.0};  // box around the planning start (ESDF window 12.8 m)
   double check_dt_s{0.05};
   bool check_dynamics{true};
+  // The ground plane (planner.ground_z_m): the ESDF holds the trees only, so minDistance() takes
+  // the ground into account here (the hard check covers it with min_altitude_m).
+  double ground_z_m{0.0};
 };
 
 enum class SafetyViolation { kNone, kOutsideMap, kClearance, kAltitude, kDynamics, kNonFinite };
@@ -81,7 +84,8 @@ class SafetyChecker {
                            const Eigen::Vector3d& a_W, const Eigen::Vector3d& j_W) const;
   double requiredClearanceAfterStart() const;
 
-  // Smallest ESDF distance [m] over the samples of a piece (every check_dt_s and its end);
+  // Smallest distance [m] to the ESDF obstacles and to the ground plane over the samples of a
+  // piece (every check_dt_s and its end);
   // -inf when a sample has no field answer or is non-finite. Used to rank emergency brakes.
   double minDistance(const DistanceField& field, const PieceCoeffs& coeffs_W,
                      double duration_s) const;

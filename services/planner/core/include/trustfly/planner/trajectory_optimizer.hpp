@@ -21,7 +21,7 @@ struct OptimizerConfig {
   bool enabled{true};
   int pieces_per_primitive{2};       // MINCO pieces per primitive of the selected path
   int samples_per_piece{8};          // kappa_i
-  double obstacle_threshold_m{0.5};  // Xi_thr, eq. (29)
+  double obstacle_threshold_m{0.5};  // Xi_thr of eq. (29) (the planner sets it per cycle)
   double energy_weight{1.0};         // lambda_e
   double feasibility_weight{1.0e3};  // lambda_d
   double altitude_weight{1.0e4};     // lambda_z
@@ -30,6 +30,11 @@ struct OptimizerConfig {
   int memory{8};                    // L-BFGS history
   double gradient_tolerance{1e-5};  // relative (LBFGS++ epsilon_rel)
   double altitude_margin_m{0.1};    // J_z acts inside [min + margin, max - margin]
+  // The ground plane z = ground_z_m is an obstacle of J_o (eq. 29) with the fixed threshold
+  // ground_threshold_m: the ESDF holds the trees only (what trust measures), so the planner adds
+  // the ground analytically. Its threshold does not follow trust (the ground is no trust issue).
+  double ground_z_m{0.0};
+  double ground_threshold_m{0.5};
 };
 
 struct OptimizerLimits {
@@ -56,6 +61,8 @@ struct CostTerms {
   double feasibility{0.0};  // J_d (v + a + j)
   double altitude{0.0};     // J_z
   double total{0.0};        // weighted sum
+  int samples{0};                  // trapezoidal samples of eqs. (29)-(36)
+  int obstacle_active_samples{0};  // of which J_o is active (ESDF distance < Xi_thr)
 };
 
 struct OptimizerResult {
@@ -76,6 +83,9 @@ class TrajectoryOptimizer {
                   const DistanceField* field);
   void setWeights(const OptimizerWeights& weights) { weights_ = weights; }
   const OptimizerWeights& weights() const { return weights_; }
+  // Xi_thr of J_o (eq. 29); config.obstacle_threshold_m until set.
+  void setObstacleThreshold(double threshold_m) { obstacle_threshold_m_ = threshold_m; }
+  double obstacleThreshold() const { return obstacle_threshold_m_; }
 
   // Cost of (q, T) and its gradient (either pointer may be null for the value only).
   double cost(const Eigen::Matrix3Xd& q, const Eigen::VectorXd& durations, Eigen::Matrix3Xd* grad_q,
@@ -104,6 +114,7 @@ class TrajectoryOptimizer {
   OptimizerConfig config_;
   OptimizerLimits limits_;
   OptimizerWeights weights_;
+  double obstacle_threshold_m_;
   const DistanceField* field_{nullptr};
   int pieces_{0};
   Eigen::Matrix3d head_{Eigen::Matrix3d::Zero()};
