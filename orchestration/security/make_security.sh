@@ -152,7 +152,7 @@ EOF
 # Topic names: common/dds/include/trustfly/dds/topics.hpp (`trustfly-topics --markdown`).
 # "publish;subscribe" per identity, topics separated by spaces; "*" = every topic.
 declare -A GRANTS=(
-  [sim]="rt/clock rt/trustfly/vehicle_state rt/trustfly/depth_cloud rt/trustfly/collision rt/trustfly/world rt/trustfly/odom rt/tf rt/trustfly/forest;rt/trustfly/trajectory rt/trustfly/planner_status"
+  [sim]="rt/clock rt/trustfly/vehicle_state rt/trustfly/depth_cloud rt/trustfly/collision rt/trustfly/world rt/trustfly/odom rt/tf rt/trustfly/forest;rt/trustfly/trajectory rt/trustfly/planner_status rt/trustfly/trust_state"
   [perception]="rt/trustfly/local_esdf rt/trustfly/occupancy rt/trustfly/cloud rt/trustfly/esdf_slice;rt/trustfly/depth_cloud rt/trustfly/vehicle_state rt/clock"
   [trust]="rt/trustfly/trust_state rt/trustfly/trust;rt/trustfly/local_esdf rt/trustfly/vehicle_state rt/clock"
   [planner]="rt/trustfly/trajectory rt/trustfly/planner_status rt/trustfly/planned_path rt/trustfly/candidate_paths;rt/trustfly/vehicle_state rt/trustfly/operator_input rt/trustfly/trust_state rt/trustfly/local_esdf rt/clock"

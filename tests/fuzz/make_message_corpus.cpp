@@ -117,7 +117,15 @@ int main(int argc, char** argv) {
   status.message("optimised");
   status.total_ms(3.5);
   status.trust_used(0.8);
+  status.safety_distance_m(0.5);
+  status.trust_spread(NAN);  // not computed: valid
+  status.selected(true);
+  status.optimizer_samples(32);
+  status.obstacle_active_samples(4);
   write("planner_status_valid", 4, serialise<msg::PlannerStatusPubSubType>(status));
+  status.trust_spread(INFINITY);
+  write("planner_status_infinite_spread", 4, serialise<msg::PlannerStatusPubSubType>(status));
+  status.trust_spread(0.1);
   status.result(42);
   write("planner_status_unknown_result", 4, serialise<msg::PlannerStatusPubSubType>(status));
 

@@ -257,12 +257,18 @@ bool validatePlannerStatus(const trustfly_msgs::msg::PlannerStatus& s, std::stri
   }
   const double values[] = {s.trust_used(), s.total_ms(), s.lambda_t(), s.lambda_o(),
                            s.command_forward_velocity_mps(), s.command_yaw_rate_radps(),
-                           s.command_vertical_velocity_mps()};
+                           s.command_vertical_velocity_mps(), s.safety_distance_m()};
   for (double v : values) {
     if (!finite(v)) return fail(why, "planner status has a non-finite field");
   }
+  if (std::isinf(s.trust_spread())) {  // NaN: not computed
+    return fail(why, "planner status has an infinite trust_spread");
+  }
   if (s.total_ms() < 0.0) {
     return fail(why, "planner status has a negative cycle time");
+  }
+  if (s.obstacle_active_samples() > s.optimizer_samples()) {
+    return fail(why, "planner status has more obstacle_active_samples than optimizer_samples");
   }
   return true;
 }

@@ -576,6 +576,17 @@ void PlannerNode::publish(const VehicleStateSample& state, const CommandUsed& co
   m.command_yaw_rate_radps(command.command.yaw_rate_radps);
   m.command_vertical_velocity_mps(command.command.vertical_velocity_mps);
   m.input_count(command.input_count);
+  // Diagnostics of how trust acted (mission::cycleDiagnostics reads the same from the core).
+  m.safety_distance_m(s.safety_distance_m);
+  m.trust_spread(s.trust_spread);
+  m.trust_decided(s.trust_decided);
+  m.selected(s.selected_node > 0);
+  // Optimiser samples only when it ran this cycle (its terms are zero otherwise).
+  const auto samples = [&s](int count) {
+    return s.optimized ? static_cast<std::uint32_t>(std::max(0, count)) : 0u;
+  };
+  m.optimizer_samples(samples(s.optimizer_terms.samples));
+  m.obstacle_active_samples(samples(s.optimizer_terms.obstacle_active_samples));
   write_ok = status_writer_->write(m) && write_ok;
   last_status_ = m;  // what a repeat of tick n gets again (republishLast)
   last_state_msg_ = current_state_msg_;

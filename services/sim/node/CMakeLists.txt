@@ -1,7 +1,9 @@
 # The flight checkpoint (journal + replay format, checkpoint.hpp): no DDS, unit-tested on its own.
 add_library(trustfly_sim_checkpoint STATIC checkpoint.cpp)
 target_include_directories(trustfly_sim_checkpoint PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(trustfly_sim_checkpoint PUBLIC trustfly::common PRIVATE trustfly::options)
+# mission_core: the journaled diagnostics are mission::CycleDiagnostics (metrics.hpp).
+target_link_libraries(trustfly_sim_checkpoint PUBLIC trustfly::common trustfly::mission_core
+                                              PRIVATE trustfly::options)
 add_library(trustfly::sim_checkpoint ALIAS trustfly_sim_checkpoint)
 
 # trustfly-sim executable: the node (tick loop over DDS) and a short main.cpp.

@@ -3,11 +3,14 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace trustfly::sim {
@@ -15,7 +18,7 @@ namespace trustfly::sim {
 namespace {
 
 constexpr const char* kMagic = "trustfly-sim-checkpoint";
-constexpr int kVersion = 1;
+constexpr int kVersion = 2;
 
 void putDouble(std::string* out, double v) {
   char buf[40];
@@ -25,6 +28,26 @@ void putDouble(std::string* out, double v) {
 void putUint(std::string* out, std::uint64_t v) {
   *out += ' ';
   *out += std::to_string(v);
+}
+
+// Equal values, or both NaN (NaN marks "not available" in the diagnostics).
+bool sameValue(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
+
+void putDiagnostics(std::string* out, const mission::CycleDiagnostics& d) {
+  putDouble(out, d.safety);
+  putDouble(out, d.visibility);
+  putDouble(out, d.performance);
+  putDouble(out, d.capability);
+  putUint(out, d.planned ? 1 : 0);
+  putDouble(out, d.lambda_t);
+  putDouble(out, d.lambda_o);
+  putDouble(out, d.safety_distance_m);
+  putDouble(out, d.trust_spread);
+  putUint(out, d.selected ? 1 : 0);
+  putUint(out, d.trust_decided ? 1 : 0);
+  putUint(out, static_cast<std::uint64_t>(std::max(0, d.optimizer_samples)));
+  putUint(out, static_cast<std::uint64_t>(std::max(0, d.obstacle_active_samples)));
+  putDouble(out, d.intent_distance_m);
 }
 
 // Whitespace-separated fields of one line.
@@ -46,6 +69,18 @@ class Fields {
     errno = 0;
     *v = std::strtoull(w.c_str(), &end, 10);
     return errno == 0 && *end == '\0';
+  }
+  bool flag(bool* v) {
+    std::uint64_t u = 0;
+    if (!uint(&u) || u > 1) return false;
+    *v = u == 1;
+    return true;
+  }
+  bool count(int* v) {
+    std::uint64_t u = 0;
+    if (!uint(&u) || u > static_cast<std::uint64_t>(std::numeric_limits<int>::max())) return false;
+    *v = static_cast<int>(u);
+    return true;
   }
   bool atEnd() {
     std::string w;
@@ -97,6 +132,14 @@ bool parseEvent(const std::string& line, JournalEvent* e) {
           !f.number(&s.lambda_o) || !f.number(&s.total_ms)) {
         return false;
       }
+    }
+    mission::CycleDiagnostics& d = e->diagnostics;
+    if (!f.number(&d.safety) || !f.number(&d.visibility) || !f.number(&d.performance) ||
+        !f.number(&d.capability) || !f.flag(&d.planned) || !f.number(&d.lambda_t) ||
+        !f.number(&d.lambda_o) || !f.number(&d.safety_distance_m) || !f.number(&d.trust_spread) ||
+        !f.flag(&d.selected) || !f.flag(&d.trust_decided) || !f.count(&d.optimizer_samples) ||
+        !f.count(&d.obstacle_active_samples) || !f.number(&d.intent_distance_m)) {
+      return false;
     }
   } else {
     return false;
@@ -152,8 +195,21 @@ bool JournalEvent::operator==(const JournalEvent& o) const {
       return planned_from == o.planned_from && sameTrajectory(trajectory, o.trajectory);
     case Kind::kPlannerCycle:
       return total_ms == o.total_ms && result == o.result;
-    case Kind::kRecord:
-      return has_status == o.has_status && (!has_status || status == o.status);
+    case Kind::kRecord: {
+      const mission::CycleDiagnostics& a = diagnostics;
+      const mission::CycleDiagnostics& b = o.diagnostics;
+      const bool same_diagnostics =
+          sameValue(a.safety, b.safety) && sameValue(a.visibility, b.visibility) &&
+          sameValue(a.performance, b.performance) && sameValue(a.capability, b.capability) &&
+          a.planned == b.planned && sameValue(a.lambda_t, b.lambda_t) &&
+          sameValue(a.lambda_o, b.lambda_o) && sameValue(a.safety_distance_m, b.safety_distance_m) &&
+          sameValue(a.trust_spread, b.trust_spread) && a.selected == b.selected &&
+          a.trust_decided == b.trust_decided && a.optimizer_samples == b.optimizer_samples &&
+          a.obstacle_active_samples == b.obstacle_active_samples &&
+          sameValue(a.intent_distance_m, b.intent_distance_m);
+      return has_status == o.has_status && (!has_status || status == o.status) &&
+             same_diagnostics;
+    }
   }
   return false;
 }
@@ -206,6 +262,7 @@ std::string formatEvent(const JournalEvent& e) {
         putDouble(&out, s.lambda_o);
         putDouble(&out, s.total_ms);
       }
+      putDiagnostics(&out, e.diagnostics);
       break;
   }
   return out;

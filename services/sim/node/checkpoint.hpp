@@ -1,24 +1,30 @@
 // The sim's flight checkpoint (docs/reliability.md "Faults"): an append-only journal of every
 // input that reached the simulator from outside - the trajectories it handed to the follower,
-// the planner cycles it recorded and the status each cycle tick was labelled with - committed once
-// per cycle tick. The simulator core and the metrics recorder are deterministic, so replaying the
+// the planner cycles it recorded and the status and diagnostics each cycle tick was labelled
+// with - committed once per cycle tick. The simulator core and the metrics recorder are deterministic, so replaying the
 // journal from tick 0 rebuilds the exact vehicle, follower, depth-noise and recorder state of the
 // last committed tick (bit for bit, no state of the core has to be serialised), and a sim killed
 // mid-flight continues where it was with metrics.json covering the whole flight.
 //
 // File format (text, one record per line, doubles as C99 hex floats so they round-trip exactly):
-//   trustfly-sim-checkpoint 1 <forest> <seed> <method> <pilot> <lockstep|realtime>
+//   trustfly-sim-checkpoint 2 <forest> <seed> <method> <pilot> <lockstep|realtime>
 //   T <tick> <a|b> <planned_from> <start_s> <pieces> {<duration_s> <27 coefficients>}...
 //        trajectory applied at <tick>: a = before the state (realtime), b = after the status
 //   P <tick> <total_ms> <result>          planner cycle recorded at <tick>
-//   R <tick> 0 | R <tick> 1 <trust> <input_count> <vx> <wz> <vz> <lambda_t> <lambda_o> <ms>
-//        the status the cycle tick <tick> was recorded with (0: none yet)
+//   R <tick> 0 <diagnostics> | R <tick> 1 <trust> <input_count> <vx> <wz> <vz> <lambda_t>
+//        <lambda_o> <ms> <diagnostics>
+//        the status the cycle tick <tick> was recorded with (0: none yet) and its diagnostics
+//        (mission::CycleDiagnostics but the clearance, which the replay measures itself):
+//        <safety> <visibility> <performance> <capability> <planned 0|1> <lambda_t> <lambda_o>
+//        <safety_distance_m> <trust_spread> <selected 0|1> <trust_decided 0|1>
+//        <optimizer_samples> <obstacle_active_samples> <intent_distance_m>   (nan: not available)
 //   C <tick>                              every record above it is complete up to <tick>
 // The records of one cycle tick reach the file in one write(2) with its C line; a torn tail
 // (kill -9 inside a write) is cut at the last C line on load. No DDS here.
 #pragma once
 
 #include "trustfly/common/trajectory.hpp"
+#include "trustfly/mission/metrics.hpp"
 
 #include <Eigen/Core>
 
@@ -69,6 +75,7 @@ struct JournalEvent {
   // Records.
   bool has_status{false};
   CycleStatus status;
+  mission::CycleDiagnostics diagnostics;  // clearance_m is not journaled (NaN when read)
   bool operator==(const JournalEvent& o) const;
 };
 

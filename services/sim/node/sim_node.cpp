@@ -88,6 +88,9 @@ std::string SimCounters::line() const {
     << " cloud_points_truncated=" << cloud_points_truncated
     << " statuses=" << statuses_received << " statuses_malformed=" << statuses_malformed
     << " statuses_late=" << statuses_late << " status_wait_timeouts=" << status_wait_timeouts
+    << " trust_states=" << trust_states_received
+    << " trust_states_malformed=" << trust_states_malformed
+    << " trust_wait_timeouts=" << trust_wait_timeouts
     << " trajectories=" << trajectories_received << " trajectories_applied=" << trajectories_applied
     << " trajectories_rejected=" << trajectories_rejected
     << " trajectories_unused=" << trajectories_unused
@@ -107,6 +110,12 @@ SimNode::SimNode(const mission::MissionConfigs& configs, const SimNodeOptions& o
   if (!(options_.speed_factor > 0.0) || !std::isfinite(options_.speed_factor)) {
     throw std::invalid_argument("speed factor must be a finite number > 0");
   }
+  // As the batch loop: lambda_o_coverage is relative to Lambda_o of a trust-aware planner.
+  if (mission::parseMethod(options_.id.method) == planner::PlannerMode::kTrustAware) {
+    recorder_.setLambdaObstacleSpan(configs_.planner.trust_weights.obstacle_weight_gain);
+  }
+  trust_window_ = static_cast<std::size_t>(
+      std::max(0, std::min(trust::kMaxWindowSamples, configs_.trust.window_samples)));
   sim_.setTrackMinClearance(true);
   steps_per_state_ =
       std::max(1, static_cast<int>(std::lround(configs_.loop.state_period_s / sim_.stepSize())));
@@ -142,6 +151,15 @@ SimNode::SimNode(const mission::MissionConfigs& configs, const SimNodeOptions& o
         }
         inbox_.cv.notify_all();
       });
+  // TrustState: only for the diagnostics (trust factors); the flight does not depend on it.
+  trust_reader_ = std::make_unique<decltype(trust_reader_)::element_type>(
+      p, dds::topics::kTrustState, [this](const TrustMsg& m) {
+        {
+          std::lock_guard<std::mutex> lock(inbox_.mutex);
+          inbox_.trusts.push_back(m);
+        }
+        inbox_.cv.notify_all();
+      });
 
   odom_msg_.header().frame_id("map");
   odom_msg_.child_frame_id("base_link");
@@ -155,6 +173,42 @@ SimNode::~SimNode() {
   // Readers first: their listeners capture `this`.
   status_reader_.reset();
   trajectory_reader_.reset();
+  trust_reader_.reset();
+}
+
+SimNode::TrustFactors SimNode::trustFactorsOf(const TrustMsg& m) {
+  const bool has_sample = m.k() > 0 || !m.safety_since_update().empty();
+  const bool has_update = m.k() > 0;
+  return TrustFactors{has_sample ? m.safety() : kNaN, has_sample ? m.visibility() : kNaN,
+                      has_update ? m.performance() : kNaN, has_update ? m.capability() : kNaN};
+}
+
+mission::CycleDiagnostics SimNode::diagnosticsOf(const TrustFactors* trust,
+                                                 const StatusMsg* status) {
+  // mission::cycleDiagnostics (stages.cpp) on the values the messages carry.
+  mission::CycleDiagnostics d;
+  if (trust != nullptr) {
+    d.safety = trust->safety;
+    d.visibility = trust->visibility;
+    d.performance = trust->performance;
+    d.capability = trust->capability;
+  }
+  if (status == nullptr) return d;
+  d.planned = status->result() != RESULT_STALE_ESDF && status->result() != RESULT_NO_STATE;
+  if (!d.planned) return d;
+  const auto count = [](std::uint32_t v) {
+    return static_cast<int>(std::min<std::uint32_t>(v, std::numeric_limits<int>::max()));
+  };
+  d.lambda_t = status->lambda_t();
+  d.lambda_o = status->lambda_o();
+  d.safety_distance_m = status->safety_distance_m();
+  d.trust_spread = status->trust_spread();
+  d.selected = status->selected();
+  d.trust_decided = status->trust_decided();
+  d.intent_distance_m = status->selected() ? status->cost_frechet_human() : kNaN;
+  d.optimizer_samples = count(status->optimizer_samples());
+  d.obstacle_active_samples = count(status->obstacle_active_samples());
+  return d;
 }
 
 void SimNode::publishWorld() {
@@ -298,10 +352,28 @@ void SimNode::publishCollisions() {
 void SimNode::drainInbox() {
   std::deque<StatusMsg> statuses;
   std::deque<TrajectoryMsg> trajectories;
+  std::deque<TrustMsg> trusts;
   {
     std::lock_guard<std::mutex> lock(inbox_.mutex);
     statuses.swap(inbox_.statuses);
     trajectories.swap(inbox_.trajectories);
+    trusts.swap(inbox_.trusts);
+  }
+  for (const TrustMsg& m : trusts) {
+    ++counters_.trust_states_received;
+    std::string why;
+    if (!dds::validateTrustState(m, trust_window_, &why)) {
+      ++counters_.trust_states_malformed;
+      if (logged_reasons_.insert(why).second) {
+        std::fprintf(stderr, "trustfly-sim: dropped a trust state (sequence %llu): %s\n",
+                     static_cast<unsigned long long>(m.sequence_number()), why.c_str());
+      }
+      continue;
+    }
+    const std::uint64_t key = m.sequence_number();
+    const TrustFactors factors = trustFactorsOf(m);
+    if (!newest_trust_ || key >= newest_trust_->first) newest_trust_.emplace(key, factors);
+    if (options_.lockstep && key >= given_up_before_) trusts_[key] = factors;
   }
   for (StatusMsg& s : statuses) {
     ++counters_.statuses_received;
@@ -354,6 +426,29 @@ const SimNode::StatusMsg* SimNode::waitForStatus(std::uint64_t n, const std::ato
     std::unique_lock<std::mutex> lock(inbox_.mutex);
     inbox_.cv.wait_for(lock, std::chrono::duration<double>(kInboxPollS),
                        [&] { return !inbox_.statuses.empty(); });
+  }
+}
+
+const SimNode::TrustFactors* SimNode::waitForTrust(std::uint64_t n,
+                                                   const std::atomic<bool>& stop) {
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration<double>(options_.lockstep_wait_timeout_s);
+  for (;;) {
+    drainInbox();
+    const auto it = trusts_.find(n);
+    if (it != trusts_.end()) return &it->second;
+    // No trust service (a test flying the sim alone, a killed trust): nothing to wait for.
+    if (trust_reader_->matched() == 0 || stop.load()) return nullptr;
+    if (std::chrono::steady_clock::now() >= deadline) {
+      ++counters_.trust_wait_timeouts;
+      std::fprintf(stderr, "trustfly-sim: no TrustState(%llu) within %.1f s; diagnostics take "
+                   "the newest\n", static_cast<unsigned long long>(n),
+                   options_.lockstep_wait_timeout_s);
+      return nullptr;
+    }
+    std::unique_lock<std::mutex> lock(inbox_.mutex);
+    inbox_.cv.wait_for(lock, std::chrono::duration<double>(kInboxPollS),
+                       [&] { return !inbox_.trusts.empty(); });
   }
 }
 
@@ -456,6 +551,7 @@ void SimNode::checkPlanWatchdog(double now_s) {
 void SimNode::forgetBefore(std::uint64_t n) {
   given_up_before_ = std::max(given_up_before_, n);
   statuses_.erase(statuses_.begin(), statuses_.lower_bound(n));
+  trusts_.erase(trusts_.begin(), trusts_.lower_bound(n));
   for (auto it = trajectories_.begin(); it != trajectories_.end() && it->first < n;) {
     ++counters_.trajectories_unused;
     it = trajectories_.erase(it);
@@ -473,7 +569,7 @@ void SimNode::recordPlannerCycle(std::uint64_t n, double total_ms, int result) {
 }
 
 void SimNode::recordCycle(std::uint64_t n, const VehicleStateSample& state,
-                          const CycleStatus* status) {
+                          const CycleStatus* status, mission::CycleDiagnostics d) {
   // The batch loop's calls (mission.cpp), with trust / inputs / planner values from the status
   // the planner published; pilot trust is not known to the simulator.
   if (status != nullptr) {
@@ -481,6 +577,8 @@ void SimNode::recordCycle(std::uint64_t n, const VehicleStateSample& state,
     recorder_.onInputs(status->input_count);
     sim_.setOperatorYawRate(status->command.y());  // turning on the spot while hovering
   }
+  d.clearance_m = sim_.clearance();
+  recorder_.onDiagnostics(d);
   mission::TimelineRow row;
   row.t_s = state.time_s;
   row.position_W = state.position_W;
@@ -504,12 +602,14 @@ void SimNode::recordCycle(std::uint64_t n, const VehicleStateSample& state,
   row.clearance_m = sim_.clearance();
   row.collisions = sim_.collisionCount();
   row.failsafe = state.failsafe_hover;
+  mission::setRowDiagnostics(d, &row);
   recorder_.addRow(row);
   JournalEvent e;
   e.kind = JournalEvent::Kind::kRecord;
   e.tick = n;
   e.has_status = status != nullptr;
   if (status != nullptr) e.status = *status;
+  e.diagnostics = d;
   journal_.add(e);
 }
 
@@ -590,7 +690,7 @@ std::uint64_t SimNode::replay(const Checkpoint& cp) {
         case JournalEvent::Kind::kRecord:
           if (e.has_status) newest_cycle_status_ = e.status;
           // The journal writer is not open yet: recordCycle adds nothing to the file.
-          recordCycle(n, state, e.has_status ? &e.status : nullptr);
+          recordCycle(n, state, e.has_status ? &e.status : nullptr, e.diagnostics);
           break;
       }
     }
@@ -668,7 +768,11 @@ RunOutcome SimNode::run(const std::atomic<bool>& stop) {
           ++counters_.status_wait_timeouts;
           std::fprintf(stderr, "trustfly-sim: no PlannerStatus(%llu) within %.1f s; going on\n",
                        static_cast<unsigned long long>(n), options_.lockstep_wait_timeout_s);
-          recordCycle(n, state, newest_cycle_status_ ? &*newest_cycle_status_ : nullptr);
+          // No planner cycle to describe; the trust factors of n if they are there (no wait).
+          const auto trust = trusts_.find(n);
+          recordCycle(n, state, newest_cycle_status_ ? &*newest_cycle_status_ : nullptr,
+                      diagnosticsOf(trust != trusts_.end() ? &trust->second : newestTrust(),
+                                    nullptr));
         } else {
           const StatusMsg current = *status;
           recordPlannerCycle(n, current.total_ms(), static_cast<int>(current.result()));
@@ -686,21 +790,29 @@ RunOutcome SimNode::run(const std::atomic<bool>& stop) {
             }
           }
           const CycleStatus used = cycleStatusOf(current);
-          recordCycle(n, state, &used);
+          // The planner waited for TrustState(n) too: it is normally here already.
+          const TrustFactors* trust = waitForTrust(n, stop);
+          if (stop.load()) return RunOutcome::kStopped;
+          recordCycle(n, state, &used,
+                      diagnosticsOf(trust != nullptr ? trust : newestTrust(), &current));
         }
         forgetBefore(n + 1);
       } else {
         // Realtime: every status received since the previous cycle tick is one planner cycle;
         // the newest one labels this tick.
         drainInbox();
+        std::optional<StatusMsg> newest_new;  // the newest status first recorded now
         for (const auto& [key, s] : statuses_) {
           if (!last_recorded_status_ || key > *last_recorded_status_) {
             recordPlannerCycle(n, s.total_ms(), static_cast<int>(s.result()));
             last_recorded_status_ = key;
+            newest_new = s;
           }
         }
         statuses_.clear();
-        recordCycle(n, state, newest_cycle_status_ ? &*newest_cycle_status_ : nullptr);
+        // Diagnostics: the newest trust state, and the newest planner cycle if one is new.
+        recordCycle(n, state, newest_cycle_status_ ? &*newest_cycle_status_ : nullptr,
+                    diagnosticsOf(newestTrust(), newest_new ? &*newest_new : nullptr));
       }
       journal_.commit(n);
       counters_.checkpoint_commits = journal_.commits();

@@ -4,7 +4,8 @@
 // planner's Trajectory to the follower: in lockstep after waiting for PlannerStatus(n) (and the
 // Trajectory planned from n), in realtime / N x whatever arrived, never waiting. It records the
 // flight with the MetricsRecorder exactly as the batch loop (services/mission/core/src/mission.cpp)
-// does, with the per-cycle values taken from PlannerStatus(n).
+// does, with the per-cycle values taken from PlannerStatus(n) and the trust factors of the
+// cycle's diagnostics from TrustState(n).
 //
 // Threads: DDS listener threads only push received samples into an inbox (mutex + condition
 // variable); every piece of work (validation, physics, publication, recording) runs on the
@@ -26,6 +27,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <utility>
 
 namespace trustfly::sim {
 
@@ -60,6 +62,9 @@ struct SimCounters {
   std::uint64_t statuses_malformed{0};
   std::uint64_t statuses_late{0};          // lockstep: arrived after their tick was given up
   std::uint64_t status_wait_timeouts{0};
+  std::uint64_t trust_states_received{0};
+  std::uint64_t trust_states_malformed{0};
+  std::uint64_t trust_wait_timeouts{0};    // lockstep: TrustState(n) not there in time
   std::uint64_t trajectories_received{0};
   std::uint64_t trajectories_applied{0};
   std::uint64_t trajectories_rejected{0};  // malformed on the wire or refused by the follower
@@ -113,6 +118,19 @@ class SimNode {
  private:
   using StatusMsg = trustfly_msgs::msg::PlannerStatus;
   using TrajectoryMsg = trustfly_msgs::msg::Trajectory;
+  using TrustMsg = trustfly_msgs::msg::TrustState;
+
+  // What a TrustState gives a cycle's diagnostics (NaN: not available yet): S, F of the last
+  // accepted sample, P, C of the last update.
+  struct TrustFactors {
+    double safety;
+    double visibility;
+    double performance;
+    double capability;
+  };
+  // S, F once a sample was accepted (k > 0, or a sample since update 0), P, C once k > 0: what
+  // mission::cycleDiagnostics takes from the estimator's snapshot.
+  static TrustFactors trustFactorsOf(const TrustMsg& m);
 
   // The hand-over point between the DDS threads and the node's thread.
   struct Inbox {
@@ -120,6 +138,7 @@ class SimNode {
     std::condition_variable cv;
     std::deque<StatusMsg> statuses;
     std::deque<TrajectoryMsg> trajectories;
+    std::deque<TrustMsg> trusts;
   };
 
   void publishWorld();
@@ -133,13 +152,26 @@ class SimNode {
   // Lockstep: waits for PlannerStatus(n) / Trajectory(n); nullptr on timeout or stop.
   const StatusMsg* waitForStatus(std::uint64_t n, const std::atomic<bool>& stop);
   const TrajectoryMsg* waitForTrajectory(std::uint64_t n, const std::atomic<bool>& stop);
+  // Lockstep: waits for TrustState(n) while a TrustState publisher is matched; nullptr on
+  // timeout, stop or no publisher.
+  const TrustFactors* waitForTrust(std::uint64_t n, const std::atomic<bool>& stop);
+  // The diagnostics of a cycle before the clearance: trust factors from `trust`, the planner's
+  // from `status` (nullptr: none this cycle, e.g. a lockstep wait timed out).
+  static mission::CycleDiagnostics diagnosticsOf(const TrustFactors* trust,
+                                                 const StatusMsg* status);
+  // The newest valid TrustState's factors; nullptr before the first.
+  const TrustFactors* newestTrust() const {
+    return newest_trust_ ? &newest_trust_->second : nullptr;
+  }
   // Validates and hands one trajectory to the follower; counts and logs a rejection.
   void applyTrajectory(const TrajectoryMsg& msg);
   void rejectTrajectory(std::uint64_t planned_from, const std::string& why);
   // Realtime: applies every trajectory received since the last tick, oldest plan first.
   void applyArrivedTrajectories();
-  // Records one cycle tick as the batch loop does, from `status` (nullptr: none available).
-  void recordCycle(std::uint64_t n, const VehicleStateSample& state, const CycleStatus* status);
+  // Records one cycle tick as the batch loop does, from `status` (nullptr: none available) and
+  // the cycle's diagnostics `d` (its clearance is measured here).
+  void recordCycle(std::uint64_t n, const VehicleStateSample& state, const CycleStatus* status,
+                   mission::CycleDiagnostics d);
   void recordPlannerCycle(std::uint64_t n, double total_ms, int result);
   // Replays a journal's committed events (openCheckpoint); returns the tick to continue from.
   std::uint64_t replay(const Checkpoint& cp);
@@ -168,11 +200,15 @@ class SimNode {
   Inbox inbox_;
   std::unique_ptr<dds::Reader<trustfly_msgs::msg::PlannerStatusPubSubType>> status_reader_;
   std::unique_ptr<dds::Reader<trustfly_msgs::msg::TrajectoryPubSubType>> trajectory_reader_;
+  std::unique_ptr<dds::Reader<trustfly_msgs::msg::TrustStatePubSubType>> trust_reader_;
 
   // Node-thread state (never touched by DDS threads).
   std::map<std::uint64_t, StatusMsg> statuses_;           // by planned_from_sequence
   std::map<std::uint64_t, TrajectoryMsg> trajectories_;   // by planned_from_sequence
   std::optional<StatusMsg> newest_status_;
+  std::map<std::uint64_t, TrustFactors> trusts_;         // lockstep: by sequence_number
+  std::optional<std::pair<std::uint64_t, TrustFactors>> newest_trust_;
+  std::size_t trust_window_{0};                           // longest valid *_since_update
   std::optional<CycleStatus> newest_cycle_status_;        // what newest_status_ records as
   std::optional<std::uint64_t> last_recorded_status_;     // realtime: cycles already recorded
   std::optional<std::uint64_t> last_applied_plan_;        // planned_from_sequence

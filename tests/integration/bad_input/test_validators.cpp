@@ -233,6 +233,25 @@ TEST(Validators, PlannerStatusRejectsUnknownResultsAndNonFiniteFields) {
   broken.total_ms(-1.0);
   EXPECT_FALSE(validatePlannerStatus(broken, &why));
   EXPECT_NE(why.find("negative"), std::string::npos);
+  // The diagnostics: a NaN trust spread means "not computed" and is valid, an infinite one is
+  // not; the safety distance is finite; J_o is active in at most every optimiser sample.
+  auto diagnostics = s;
+  diagnostics.safety_distance_m(0.8);
+  diagnostics.trust_spread(kNaN);
+  diagnostics.optimizer_samples(40);
+  diagnostics.obstacle_active_samples(40);
+  EXPECT_TRUE(validatePlannerStatus(diagnostics, &why)) << why;
+  broken = diagnostics;
+  broken.trust_spread(std::numeric_limits<double>::infinity());
+  EXPECT_FALSE(validatePlannerStatus(broken, &why));
+  EXPECT_NE(why.find("trust_spread"), std::string::npos) << why;
+  broken = diagnostics;
+  broken.safety_distance_m(kNaN);
+  EXPECT_FALSE(validatePlannerStatus(broken, &why));
+  broken = diagnostics;
+  broken.obstacle_active_samples(41);
+  EXPECT_FALSE(validatePlannerStatus(broken, &why));
+  EXPECT_NE(why.find("obstacle_active_samples"), std::string::npos) << why;
 }
 
 trustfly_msgs::msg::Trajectory validTrajectoryMsg() {

@@ -268,6 +268,17 @@ TEST_F(PlannerDds, LockstepPlansRefusesStaleEsdfAndCountsMalformedInputs) {
   EXPECT_GT(s0->lambda_t(), 0.0);
   EXPECT_GT(s0->lambda_o(), 0.0);
   EXPECT_EQ(s0->stale_esdf_count(), 0u);
+  // The diagnostics of the core's status: Xi_thr, the selection, the optimiser's samples.
+  EXPECT_GT(s0->safety_distance_m(), 0.0);
+  EXPECT_TRUE(s0->selected());
+  EXPECT_TRUE(std::isfinite(s0->cost_frechet_human()));
+  EXPECT_TRUE(std::isnan(s0->trust_spread()) || s0->trust_spread() >= 0.0) << s0->trust_spread();
+  EXPECT_LE(s0->obstacle_active_samples(), s0->optimizer_samples());
+  if (s0->result() == PlannerStatus_Constants::RESULT_OK) {
+    EXPECT_GT(s0->optimizer_samples(), 0u);
+  }
+  std::string status_why;
+  EXPECT_TRUE(validatePlannerStatus(*s0, &status_why)) << status_why;
   const auto t0 = trajectory(0, 2.0);
   ASSERT_TRUE(t0);
   EXPECT_EQ(t0->planned_from_sequence(), 0u);
@@ -309,6 +320,11 @@ TEST_F(PlannerDds, LockstepPlansRefusesStaleEsdfAndCountsMalformedInputs) {
   EXPECT_EQ(s10->stale_esdf_count(), 1u);
   EXPECT_FALSE(s10->message().to_string().empty());
   EXPECT_EQ(s10->input_count(), 3u);
+  EXPECT_FALSE(s10->selected());
+  EXPECT_FALSE(s10->trust_decided());
+  EXPECT_EQ(s10->optimizer_samples(), 0u);
+  EXPECT_TRUE(std::isnan(s10->trust_spread()));
+  EXPECT_TRUE(validatePlannerStatus(*s10, &status_why)) << status_why;  // NaN spread is valid
 
   // WHEN tick 15's ESDF is malformed (size_x = 1)
   sendEsdf(15, 1);

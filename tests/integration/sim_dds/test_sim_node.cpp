@@ -1,13 +1,14 @@
 // trustfly-sim over DDS, lockstep. The real executable runs as a child process; this test plays
-// perception (reads the loaned PointCloud) and the planner (answers every cycle tick with a
-// forward Trajectory and PlannerStatus(n)).
+// perception (reads the loaned PointCloud), trust (TrustState(n) at every cycle tick) and the
+// planner (answers every cycle tick with a forward Trajectory and PlannerStatus(n)).
 // GIVEN a sparse forest, --speed lockstep, --wait-subscribers 1, a 2 s sim-time limit
 // WHEN the fake planner answers every cycle tick, except: at tick 50 the trajectory holds a NaN,
 //      at tick 100 only a malformed status (NaN trust) is sent
 // THEN states arrive consecutively, a cloud with finite points precedes each cycle state, no
 //      state of the next cycle arrives before the status of the previous cycle was sent, the NaN
 //      trajectory and the malformed status are dropped and counted, the missing status costs one
-//      wait timeout, the vehicle stays finite and flies on, and the reports are written on exit.
+//      wait timeout, the vehicle stays finite and flies on, and the reports are written on exit,
+//      with the diagnostics of every cycle taken from TrustState(n) and PlannerStatus(n).
 #include "trustfly/dds/convert.hpp"
 #include "trustfly/dds/endpoint.hpp"
 
@@ -176,6 +177,7 @@ TEST(SimNodeLockstep, FliesWithFakePlannerAndRecords) {
                                                                      topics::kTrajectory);
   Writer<trustfly_msgs::msg::PlannerStatusPubSubType> status_writer(participant,
                                                                     topics::kPlannerStatus);
+  Writer<trustfly_msgs::msg::TrustStatePubSubType> trust_writer(participant, topics::kTrustState);
 
   SimProcess sim({"--forest", "sparse", "--seed", "3", "--speed", "lockstep", "--wait-subscribers",
                   "1", "--timeout-s", "2.0", "--wait-timeout-s", std::to_string(kWaitTimeoutS),
@@ -219,6 +221,7 @@ TEST(SimNodeLockstep, FliesWithFakePlannerAndRecords) {
       // written before our writer knows the sim's reader would be lost (volatile).
       EXPECT_TRUE(trajectory_writer.waitForMatched(1, 10.0));
       EXPECT_TRUE(status_writer.waitForMatched(1, 10.0));
+      EXPECT_TRUE(trust_writer.waitForMatched(1, 10.0));
     }
     if (n == kMalformedStatusTick + 1) {
       malformed_to_next_state_s =
@@ -233,6 +236,22 @@ TEST(SimNodeLockstep, FliesWithFakePlannerAndRecords) {
       cloud_reader.waitForData(cloud_reader.received(), 0.05);
       takeClouds();
     }
+
+    // Trust's part: no sample before tick 5, update 1 from tick 100 on (docs/loop.md step 3).
+    trustfly_msgs::msg::TrustState trust;
+    trust.stamp(s.stamp());
+    trust.sequence_number(n);
+    trust.k(n >= 100 ? 1 : 0);
+    trust.trust(0.7);
+    trust.safety(0.8);
+    trust.visibility(0.6);
+    trust.performance(0.9);
+    trust.capability(0.95);
+    if (n > 0 && n < 100) {
+      trust.safety_since_update().push_back(0.8);
+      trust.visibility_since_update().push_back(0.6);
+    }
+    trust_writer.write(trust);
 
     // The planner's part: trajectory first, then the status (docs/loop.md step 5).
     const double t = timeFromMsg(s.stamp());
@@ -254,9 +273,16 @@ TEST(SimNodeLockstep, FliesWithFakePlannerAndRecords) {
     status.total_ms(1.5);
     status.trust_used(0.7);
     status.lambda_t(1.0);
-    status.lambda_o(2.0);
+    status.lambda_o(n % 10 == 5 ? 3.0 : 2.0);
     status.command_forward_velocity_mps(0.5);
     status.input_count(static_cast<std::uint32_t>(n / kCycle));
+    status.cost_frechet_human(0.3);
+    status.safety_distance_m(0.75);
+    status.trust_spread(n % 10 == 5 ? 0.2 : std::numeric_limits<double>::quiet_NaN());
+    status.trust_decided(n % 10 == 0);
+    status.selected(true);
+    status.optimizer_samples(40);
+    status.obstacle_active_samples(10);
     if (n == kMalformedStatusTick) {
       status.trust_used(std::numeric_limits<double>::quiet_NaN());
     } else {
@@ -327,6 +353,57 @@ TEST(SimNodeLockstep, FliesWithFakePlannerAndRecords) {
   const std::string timeline = readFile(out_dir + "/timeline.csv");
   EXPECT_EQ(static_cast<size_t>(std::count(timeline.begin(), timeline.end(), '\n')), 1u + 40u);
   EXPECT_FALSE(readFile(out_dir + "/forest.csv").empty());
+
+  // Diagnostics: S, F from tick 5 on (the first sample), P, C from update 1 (tick 100); the
+  // planner's from the 39 recorded statuses (tick 100 had none): lambda_o 3 at the 20 ticks
+  // n % 10 == 5 (so it spans a range of Lambda_o), the trust term decided at 19 of them.
+  EXPECT_NEAR(jsonNumber(metrics, "avg_safety"), 0.8, 1e-12);
+  EXPECT_NEAR(jsonNumber(metrics, "avg_visibility"), 0.6, 1e-12);
+  EXPECT_NEAR(jsonNumber(metrics, "avg_performance"), 0.9, 1e-12);
+  EXPECT_NEAR(jsonNumber(metrics, "avg_capability"), 0.95, 1e-12);
+  EXPECT_NEAR(jsonNumber(metrics, "avg_lambda_t"), 1.0, 1e-12);
+  EXPECT_NEAR(jsonNumber(metrics, "avg_lambda_o"), (39.0 * 2.0 + 20.0) / 39.0, 1e-8);
+  EXPECT_GT(jsonNumber(metrics, "lambda_o_coverage"), 0.0);  // Lambda_o of the trust-aware config
+  EXPECT_NEAR(jsonNumber(metrics, "avg_safety_distance_m"), 0.75, 1e-12);
+  EXPECT_NEAR(jsonNumber(metrics, "avg_trust_spread"), 0.2, 1e-12);
+  EXPECT_NEAR(jsonNumber(metrics, "trust_decided_share"), 19.0 / 39.0, 1e-8);
+  EXPECT_NEAR(jsonNumber(metrics, "obstacle_active_share"), 0.25, 1e-12);
+  EXPECT_NEAR(jsonNumber(metrics, "avg_intent_distance_m"), 0.3, 1e-12);
+  // Timeline columns: row 1 (tick 0) before the first sample, row 21 (tick 100) without a status.
+  std::istringstream lines(timeline);
+  std::string header_line, line;
+  std::getline(lines, header_line);
+  std::vector<std::string> header;
+  {
+    std::istringstream cells(header_line);
+    for (std::string c; std::getline(cells, c, ',');) header.push_back(c);
+  }
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(lines, line)) {
+    std::istringstream cells(line);
+    std::map<std::string, std::string> row;
+    std::size_t i = 0;
+    for (std::string c; std::getline(cells, c, ',') && i < header.size(); ++i) row[header[i]] = c;
+    rows.push_back(row);
+  }
+  ASSERT_EQ(rows.size(), 40u);
+  EXPECT_EQ(rows[0]["safety"], "nan");
+  EXPECT_EQ(rows[0]["performance"], "nan");
+  EXPECT_EQ(rows[0]["safety_distance_m"], "0.75");
+  EXPECT_EQ(rows[0]["trust_decided"], "1");
+  EXPECT_EQ(rows[0]["trust_spread"], "nan");
+  EXPECT_EQ(rows[1]["safety"], "0.8");
+  EXPECT_EQ(rows[1]["trust_spread"], "0.2");
+  EXPECT_EQ(rows[1]["obstacle_active_share"], "0.25");
+  EXPECT_EQ(rows[1]["intent_distance_m"], "0.3");
+  EXPECT_EQ(rows[19]["performance"], "nan");
+  EXPECT_EQ(rows[20]["performance"], "0.9");
+  EXPECT_EQ(rows[20]["safety_distance_m"], "nan");  // no status of tick 100: not planned
+  EXPECT_EQ(rows[20]["trust_decided"], "0");
+  EXPECT_EQ(rows[20]["intent_distance_m"], "nan");
+  EXPECT_EQ(rows[21]["capability"], "0.95");
+  EXPECT_EQ(counter(out, "trust_states"), 40);
+  EXPECT_EQ(counter(out, "trust_wait_timeouts"), 0);
 }
 
 // GIVEN --speed 5 (5x real time) and a planner that answers late (after each cycle state)

@@ -605,9 +605,11 @@ def scenario_resume(fleet, report, net, args):
           f"the planner never waited out a timeout nor lacked an ESDF (wait_timeouts="
           f"{pc.get('wait_timeouts')}, stale_esdf={pc.get('stale_esdf')})")
     sc = final_counters(s)
-    check(sc.get("status_wait_timeouts") == 0 and sc.get("trajectory_wait_timeouts") == 0,
-          f"the restarted sim got every PlannerStatus and Trajectory it waited for "
-          f"({sc.get('status_wait_timeouts')} / {sc.get('trajectory_wait_timeouts')} timeouts)")
+    check(sc.get("status_wait_timeouts") == 0 and sc.get("trajectory_wait_timeouts") == 0
+          and sc.get("trust_wait_timeouts") == 0,
+          f"the restarted sim got every PlannerStatus, Trajectory and TrustState it waited for "
+          f"({sc.get('status_wait_timeouts')} / {sc.get('trajectory_wait_timeouts')} / "
+          f"{sc.get('trust_wait_timeouts')} timeouts)")
     check_continuous(read_timeline(report), m)
     # The uninterrupted reference: the batch flight of the same seed, which a lockstep
     # distributed flight equals exactly (docs/loop.md "Batch and distributed").

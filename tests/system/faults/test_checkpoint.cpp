@@ -58,6 +58,19 @@ JournalEvent recordEvent(std::uint64_t tick, bool has) {
   e.status.lambda_t = 2.5;
   e.status.lambda_o = 1.0 / 9.0;
   e.status.total_ms = 17.25;
+  // Diagnostics: NaN where not available (no update yet, no spread), exact values elsewhere.
+  mission::CycleDiagnostics& d = e.diagnostics;
+  d.safety = 0.987654321;
+  d.visibility = 1.0 / 3.0;
+  d.planned = has;
+  d.lambda_t = 1.0 / 7.0;
+  d.lambda_o = 3.25;
+  d.safety_distance_m = 0.5 + 1e-12;
+  d.selected = has;
+  d.trust_decided = has;
+  d.optimizer_samples = 96;
+  d.obstacle_active_samples = 17;
+  d.intent_distance_m = 0.1;
   return e;
 }
 
@@ -102,6 +115,17 @@ TEST(Checkpoint, GivenAJournal_WhenReadBack_ThenEveryEventIsBitExact) {
   JournalEvent other = written[5];
   other.status.total_ms = std::nextafter(other.status.total_ms, 1e9);
   EXPECT_FALSE(other == written[5]);
+  other = written[5];
+  other.diagnostics.lambda_o = std::nextafter(other.diagnostics.lambda_o, 1e9);
+  EXPECT_FALSE(other == written[5]);
+  other = written[5];
+  other.diagnostics.performance = 0.5;  // NaN written
+  EXPECT_FALSE(other == written[5]);
+  other = written[5];
+  other.diagnostics.obstacle_active_samples = 18;
+  EXPECT_FALSE(other == written[5]);
+  EXPECT_TRUE(std::isnan(cp->events[5].diagnostics.trust_spread));
+  EXPECT_TRUE(std::isnan(cp->events[5].diagnostics.clearance_m));  // measured on replay
   ::unlink(path.c_str());
 }
 

@@ -19,13 +19,17 @@ WALL_OR_PRIVATE = {"planner_cycle_ms_p50", "planner_cycle_ms_p99", "avg_pilot_tr
 
 
 def compare(dist_dir, batch_dir):
-    """(metrics of dist, metrics of batch, problems, timeline rows of dist): every metric and
-    timeline value outside WALL_OR_PRIVATE must be equal; the first differing row is reported."""
+    """(metrics of dist, metrics of batch, problems, timeline rows of dist): the timelines have
+    the same columns, and every metric and timeline value outside WALL_OR_PRIVATE must be equal;
+    the first differing row is reported."""
     d, b = (json.load(open(os.path.join(p, "metrics.json"))) for p in (dist_dir, batch_dir))
     problems = [f"{k}: {d.get(k)} vs {b.get(k)}" for k in sorted(set(d) | set(b))
                 if k not in WALL_OR_PRIVATE and d.get(k) != b.get(k)]
     rows = [list(csv.DictReader(open(os.path.join(p, "timeline.csv"))))
             for p in (dist_dir, batch_dir)]
+    columns = [list(r[0]) if r else [] for r in rows]
+    if columns[0] != columns[1]:
+        problems.append(f"timeline columns differ: {','.join(columns[0])} vs {','.join(columns[1])}")
     if len(rows[0]) != len(rows[1]):
         problems.append(f"timeline rows {len(rows[0])} vs {len(rows[1])}")
     for i, (rd, rb) in enumerate(zip(*rows)):

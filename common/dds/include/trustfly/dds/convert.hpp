@@ -68,8 +68,9 @@ bool validateLocalEsdf(const trustfly_msgs::msg::LocalEsdf& msg, std::string* wh
 // mapper's to check (its `non_finite_points` policy).
 bool validatePointCloud(const trustfly_msgs::msg::PointCloud& msg, std::string* why);
 
-// False for a bad stamp, an unknown result code, a non-finite trust, cycle time, weight or
-// command echo, or a negative cycle time.
+// False for a bad stamp, an unknown result code, a non-finite trust, cycle time, weight, safety
+// distance or command echo, an infinite trust_spread (NaN is valid: not computed), a negative
+// cycle time, or more obstacle_active_samples than optimizer_samples.
 bool validatePlannerStatus(const trustfly_msgs::msg::PlannerStatus& msg, std::string* why);
 
 }  // namespace trustfly::dds
