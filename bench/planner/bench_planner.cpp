@@ -1,4 +1,4 @@
-// Planner cycle benchmark (issue 6, SPEC section 7): per-stage p50/p99 (tree, selection,
+// Planner cycle benchmark (SPEC section 7): per-stage p50/p99 (tree, selection,
 // optimisation, total) of planning cycles in sparse / medium / dense forests (50 / 100 / 200
 // trees), single thread. Closed loop: the vehicle follows each published trajectory for one
 // 50 ms cycle; the operator holds 2 m/s forward and corrects the yaw rate now and then.

@@ -96,7 +96,7 @@
       </rtps>
     </participant>
 
-    <!-- The default before session 6: also listens on shared memory, so small samples between
+    <!-- Opt-in alternative to trustfly_localhost: also listens on shared memory, so small samples between
          trustfly's services go through SHM ports. ~9 % faster in the lockstep loop bench
          (real-time factor 4.37x against 3.99x, medians side by side) and ~0.4 ms lower
          state-to-trajectory p50, but a service restarted after kill -9 may not be rediscovered

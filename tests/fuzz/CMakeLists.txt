@@ -1,5 +1,5 @@
-# libFuzzer targets over everything a service reads from outside (issue #9 item 5,
-# docs/reliability.md "Bad input"):
+# libFuzzer targets over everything a service reads from outside
+# (docs/reliability.md "Bad input"):
 #   fuzz_messages: bytes -> Fast CDR deserialisation (the PubSubType path Fast DDS uses) of each
 #                  validated message type -> its validator (common/dds convert.hpp) -> the
 #                  DDS-free value; for the plain LocalEsdf / PointCloud the bytes fill the header

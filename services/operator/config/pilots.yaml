@@ -1,4 +1,4 @@
-# Synthetic pilot profiles (SPEC 4, issue 7). GENERATED: do not edit by hand.
+# Synthetic pilot profiles (SPEC 4). GENERATED: do not edit by hand.
 # Regenerate with: trustfly-pilot-profiles > services/operator/config/pilots.yaml
 # (generatePilotProfiles(15, 20250876)); a unit test checks this file equals the generator's output.
 # Units are in the key names. trust.* are the pilot's own MPD parameters (eqs. 5-8, 19)

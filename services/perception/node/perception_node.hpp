@@ -1,4 +1,4 @@
-// trustfly-perception's DDS node (issue 4 part 3; docs/loop.md step 2): for every PointCloud(n)
+// trustfly-perception's DDS node (docs/loop.md step 2): for every PointCloud(n)
 // it integrates the cloud in place (zero-copy, window centred on the sensor) with
 // mission::PerceptionStage, exactly as the batch loop does, and computes the ESDF straight into a
 // loaned LocalEsdf sample published with sequence_number = n and stamp = the cloud's stamp.

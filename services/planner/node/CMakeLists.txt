@@ -1,4 +1,4 @@
-# trustfly-planner: the DDS node over mission::PlannerStage (issue 6 part 7, docs/loop.md step 5).
+# trustfly-planner: the DDS node over mission::PlannerStage (docs/loop.md step 5).
 add_executable(trustfly-planner
   main.cpp
   planner_node.cpp

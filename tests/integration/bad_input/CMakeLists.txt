@@ -1,4 +1,4 @@
-# Bad input (issue #9 item 5, docs/reliability.md "Bad input"):
+# Bad input (docs/reliability.md "Bad input"):
 #  - test_bad_input_validators (unit): the message validators of common/dds convert.hpp.
 #  - test_bad_input_dds (integration, DDS lock, domain 92): the real service executables get
 #    garbage over DDS and broken configs; they keep running (or exit 2 naming the key) and count.

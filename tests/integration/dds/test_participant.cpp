@@ -53,8 +53,8 @@ TEST(Participant, DefaultIsLocalhostOnlyWithSharedMemory) {
 }
 
 TEST(Participant, TheShmProfileStillListensOnTheTransportsDefaults) {
-  // The opt-in profile of before session 6 (docs/reliability.md): no listening locators set, so
-  // both transports listen (SHM ports included).
+  // The opt-in SHM profile (docs/reliability.md, "Shared memory and restarts"): no listening
+  // locators set, so both transports listen (SHM ports included).
   ParticipantOptions o = ParticipantOptions::named("shm");
   o.participant_profile = "trustfly_localhost_shm";
   Participant p(o);

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue: DDS stays on loopback by default. Runs the two-process zero-copy exchange inside a
+# Checks that DDS stays on loopback by default. Runs the two-process zero-copy exchange inside a
 # namespace with a fake outside interface and counts UDP packets on its far end:
 #   localhost-only profile (the default)  -> the exchange passes and ZERO packets leave;
 #   vendor default transports (multihost) -> packets DO leave, proving the watch can fail;

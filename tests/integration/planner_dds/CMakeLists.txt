@@ -1,4 +1,4 @@
-# trustfly-planner over DDS: the test plays sim, perception, trust and operator (issue 6 part 7).
+# trustfly-planner over DDS: the test plays sim, perception, trust and operator.
 if(TARGET trustfly-planner)
   trustfly_add_gtest(NAME test_planner_dds
     SOURCES test_planner_node.cpp

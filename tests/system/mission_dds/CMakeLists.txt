@@ -1,10 +1,10 @@
-# Whole missions through the real services (SPEC 5, issue 8).
+# Whole missions through the real services (SPEC 5).
 add_test(NAME system.sparse_mission_both_methods
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fly_both_methods.sh ${CMAKE_BINARY_DIR} --compare-batch)
 set_tests_properties(system.sparse_mission_both_methods PROPERTIES
   LABELS system TIMEOUT 900 RESOURCE_LOCK dds)
 
-# Issue 10: a live mission flown over /cmd_vel by the Cyclone DDS peer (a ROS 2 stand-in), cut at
+# A live mission flown over /cmd_vel by the Cyclone DDS peer (a ROS 2 stand-in), cut at
 # 15 s of sim time. Its own domain (TRUSTFLY_ROS2_MISSION_DOMAIN) so a stray participant of another
 # run cannot fly it; the services come from this build tree (TRUSTFLY_BUILD_DIR).
 if(TARGET trustfly_cyclone_peer)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# System test (issue 10): a live sparse-forest mission through the five real services, flown by a
+# System test: a live sparse-forest mission through the five real services, flown by a
 # ROS 2 stand-in on Cyclone DDS (the DDS under rmw_cyclonedds_cpp). `fly --pilot ros2` makes
 # trustfly-operator take geometry_msgs/Twist on /cmd_vel; trustfly_cyclone_peer
 # (tests/integration/cyclone_dds) publishes rt/cmd_vel with a constant forward speed and

@@ -1,4 +1,4 @@
-# Planner core unit tests (issue 6). The analytic forest field lives in analytic_forest.hpp.
+# Planner core unit tests. The analytic forest field lives in analytic_forest.hpp.
 set(_planner_test_libs trustfly::planner_core trustfly::common)
 trustfly_add_gtest(NAME test_planner_primitive SOURCES test_primitive.cpp
                    LIBS ${_planner_test_libs} LABELS unit TIMEOUT 60)

@@ -1,4 +1,4 @@
-// Planner safety fallbacks (issue 8): the emergency brake is always published when nothing passes
+// Planner safety fallbacks: the emergency brake is always published when nothing passes
 // the hard check, a start already inside the margin can still escape, and a current trajectory
 // invalidated by a newly seen obstacle is replaced by a brake instead of being kept.
 #include <trustfly/planner/planner.hpp>
@@ -62,7 +62,7 @@ TEST(PlannerEmergencyBrake, StartInsideTheMarginApproachingATreeIsBrakedShortOfI
 }
 
 TEST(PlannerEmergencyBrake, DisabledEmergencyBrakePublishesNothing) {
-  // GIVEN the same start with the emergency brake switched off (the old behaviour)
+  // GIVEN the same start with the emergency brake switched off (emergency_brake: false)
   const AnalyticForestField field(wallAt(10.0 + 0.28));
   PlannerConfig config;
   config.emergency_brake = false;

@@ -1,4 +1,4 @@
-# Simulator core unit tests (issue 3). Each file stays well under a few seconds in Release.
+# Simulator core unit tests. Each file stays well under a few seconds in Release.
 trustfly_add_gtest(NAME test_simulator_world
   SOURCES test_forest_generator.cpp test_depth_sensor.cpp test_collision_checker.cpp
   LIBS trustfly::simulator

@@ -120,7 +120,7 @@ std::vector<PilotProfile> generatePilotProfiles(int count, std::uint64_t generat
 std::string pilotProfilesToYaml(const std::vector<PilotProfile>& profiles,
                                 std::uint64_t generator_seed) {
   std::ostringstream out;
-  out << "# Synthetic pilot profiles (SPEC 4, issue 7). GENERATED: do not edit by hand.\n"
+  out << "# Synthetic pilot profiles (SPEC 4). GENERATED: do not edit by hand.\n"
       << "# Regenerate with: trustfly-pilot-profiles > services/operator/config/pilots.yaml\n"
       << "# (generatePilotProfiles(" << profiles.size() << ", " << generator_seed
       << ")); a unit test checks this file equals the generator's output.\n"

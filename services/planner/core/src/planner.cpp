@@ -406,9 +406,9 @@ bool Planner::buildBrake(const StartState& start, const DistanceField& field,
   // backwards, blind (the camera looks ahead), which the largest-clearance rule below would
   // otherwise prefer; so a candidate that reverses or speeds up is never taken
   // (isStoppingBrake), and the release only happens when no candidate of the level before
-  // stops monotonically. (Releasing them every cycle, as before, restarted the deceleration ramp
-  // from zero jerk each cycle: a vehicle at 1.8 m/s re-braked every 50 ms kept its speed for
-  // 0.45 s and hit the trunk; medium-forest batch flight, pilot 9.) Last, the start
+  // stops monotonically. (Releasing them every cycle restarts the deceleration ramp from zero
+  // jerk each cycle; measured: a vehicle at 1.8 m/s re-braked that way every 50 ms kept its
+  // speed for 0.45 s and hit a trunk.) Last, the start
   // acceleration is released too (then every candidate stops). Durations: the shortest brakes
   // the acceleration limit allows (below brake_duration_min_s: when the start is already close,
   // stopping sooner is what keeps the distance), then the nominal ones; ties go to the shorter.

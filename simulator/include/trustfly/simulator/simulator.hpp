@@ -1,4 +1,4 @@
-// The simulator core (SPEC 3.2, issue 3): world + quadrotor + SE(3) controller + trajectory
+// The simulator core (SPEC 3.2): world + quadrotor + SE(3) controller + trajectory
 // follower (fail-safe) + depth sensor + collision checking, stepped at the physics rate. No DDS:
 // the trustfly-sim service wraps this class.
 #pragma once

@@ -1,4 +1,4 @@
-# trustfly-planner core configuration (issue 6; paper sec. 5; SPEC 3.5).
+# trustfly-planner core configuration (paper sec. 5; SPEC 3.5).
 # Every key carries its unit; see services/planner/README.md for why each value was chosen.
 planner:
   mode: trust_aware                  # trust_aware | trust_unaware (w_T = 0, Delta lambda = 0)

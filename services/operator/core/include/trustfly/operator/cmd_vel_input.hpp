@@ -1,4 +1,4 @@
-// ROS 2 geometry_msgs/Twist on /cmd_vel as an operator input (issue 7, item 4), pure logic: the
+// ROS 2 geometry_msgs/Twist on /cmd_vel as an operator input, pure logic: the
 // node copies the DDS sample into TwistCommand and calls receive(); the service loop calls
 // command() at its own rate. Mapping (REP 103, base frame = our level frame): linear.x -> v_x,
 // angular.z -> omega, linear.z -> v_z; linear.y, angular.x/y have no meaning for u_h and are

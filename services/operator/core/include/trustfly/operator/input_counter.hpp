@@ -1,4 +1,4 @@
-// Operator input counting (issue 7, item 3; paper sec. 6.1 "number of operator inputs").
+// Operator input counting (paper sec. 6.1 "number of operator inputs").
 // One input = a change of the held command beyond the dead band, i.e. a new stick deflection.
 // The reference is the command held at the last counted input, not the previous sample, so a slow
 // drift inside the dead band accumulates until it is a real new deflection (counted once), and

@@ -1,4 +1,4 @@
-// Terminal keyboard teleop core (issue 7, item 4): byte stream -> keys -> command state machine.
+// Terminal keyboard teleop core: byte stream -> keys -> command state machine.
 // A terminal reports key presses only (no releases, autorepeat at the terminal's rate), so the
 // command is latched: each press steps one axis and the command stays until changed, like
 // teleop_twist_keyboard. Works over SSH because it only reads bytes from a tty.

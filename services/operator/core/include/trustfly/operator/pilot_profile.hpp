@@ -1,4 +1,4 @@
-// The 15 synthetic pilot profiles (SPEC 4, issue 7 item 2). They are generated deterministically
+// The 15 synthetic pilot profiles (SPEC 4). They are generated deterministically
 // from one seed, rounded to 4 decimals so the YAML file (services/operator/config/pilots.yaml)
 // holds them exactly, and loaded back with validation. The ranges below are the model's design:
 // a novice FPV pilot (paper sec. 6.1: 15 students, no drone experience, 5 min familiarisation).

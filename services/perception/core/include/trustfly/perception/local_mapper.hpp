@@ -1,4 +1,4 @@
-// Perception core (SPEC 3.3, issue 4): integrates world-frame point clouds into
+// Perception core (SPEC 3.3): integrates world-frame point clouds into
 //  (a) a robot-centric occupancy window (log-odds, ray-cast free space, hits occupied) that
 //      scrolls with the vehicle by whole voxels and keeps the overlap,
 //  (b) an exact signed ESDF over that window (SignedEdt, three separable linear passes), written

@@ -86,11 +86,12 @@ struct PlannerConfig {
   double human_primitive_duration_s{2.0};  // T_h
   double brake_duration_min_s{0.6};        // shortest braking trajectory tried
   // Publish the brake with the largest minimum ESDF distance when no brake passes the hard check
-  // (PlannerStatus::emergency_brake); false: publish nothing (the old behaviour).
+  // (PlannerStatus::emergency_brake); false: publish nothing (the vehicle flies on along its
+  // last plan, even into an obstacle seen since).
   bool emergency_brake{true};
   // What is published must cover this much time of safe motion: by its own length, or, when
   // shorter, with one of the checked brakes from its end (endsBrakeable); 0: only the hard
-  // check along it (before session 5).
+  // check along it.
   double brakeable_within_s{1.0};
   SafetyConfig safety;
   TreeConfig tree;

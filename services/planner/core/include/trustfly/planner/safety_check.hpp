@@ -1,5 +1,5 @@
 // Hard safety check shared by the primitive tree (eq. 21 candidates must lie in X_safe) and the
-// final check of what is published (issue 6, item 6). A sample is safe when it lies inside the
+// final check of what is published. A sample is safe when it lies inside the
 // local map range and the distance field's domain, keeps ESDF clearance >= radius + margin, stays
 // within the altitude bounds and, optionally, within the dynamic limits. Points where the field
 // has no answer are unsafe: the planner never trusts space it cannot see.

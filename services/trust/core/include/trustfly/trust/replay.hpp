@@ -1,5 +1,5 @@
 // Replay: runs the MPD trust filter over a CSV of recorded samples (t, S, F) and writes the
-// trust series (SPEC 3.4, issue 5 item 2). File I/O and parsing only; the maths is
+// trust series (SPEC 3.4). File I/O and parsing only; the maths is
 // trust_model.hpp.
 #pragma once
 
