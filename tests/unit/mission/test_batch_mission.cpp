@@ -4,6 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <vector>
+
 namespace trustfly::mission {
 namespace {
 
@@ -42,6 +48,49 @@ TEST(BatchMission, BothMethodsCrossSafely) {
     EXPECT_GT(r.metrics.min_clearance_m, 0.0) << method;
     EXPECT_GT(r.metrics.avg_trust, 0.0) << method;
   }
+}
+
+std::string writeScript(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(CommandScript, ReadsFourAndFiveColumnsAndNamesTheBadLine) {
+  const std::vector<ScriptedCommand> ok = loadCommandScript(writeScript(
+      "ok.csv", "t_s,forward_mps,yaw_rate_radps,vertical_mps,heading_rad\n# comment\n"
+                "0,1.5,0.5,0\n2.5,1.0,0.5,0.1,0.3\n"));
+  ASSERT_EQ(ok.size(), 2u);
+  EXPECT_TRUE(std::isnan(ok[0].heading_rad));
+  EXPECT_DOUBLE_EQ(ok[1].t_s, 2.5);
+  EXPECT_DOUBLE_EQ(ok[1].vertical_mps, 0.1);
+  EXPECT_DOUBLE_EQ(ok[1].heading_rad, 0.3);
+  auto errorOf = [](const std::string& path) -> std::string {
+    try {
+      loadCommandScript(path);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(errorOf(writeScript("bad.csv", "0,1,0,0\n1,x,0,0\n")).find("bad.csv:2"),
+            std::string::npos);
+  EXPECT_NE(errorOf(writeScript("nan.csv", "0,nan,0,0\n")).find("nan.csv:1"), std::string::npos);
+  EXPECT_NE(errorOf(writeScript("order.csv", "1,1,0,0\n1,1,0,0\n")).find("increase"),
+            std::string::npos);
+  EXPECT_NE(errorOf(writeScript("empty.csv", "# nothing\n")).find("no command"),
+            std::string::npos);
+  EXPECT_NE(errorOf("/nonexistent/script.csv").find("cannot read"), std::string::npos);
+}
+
+TEST(CommandScript, HeadingHoldTurnsTheShortWayWithinTheYawRateLimit) {
+  ScriptedCommand step{0.0, 1.5, 0.5, 0.0, 0.0};
+  EXPECT_NEAR(scriptedStick(step, 0.2).yaw_rate_radps, -0.2, 1e-12);  // gain 1/s
+  EXPECT_DOUBLE_EQ(scriptedStick(step, -1.0).yaw_rate_radps, 0.5);    // clamped
+  EXPECT_DOUBLE_EQ(scriptedStick(step, 3.0).yaw_rate_radps, -0.5);    // 3 rad left of it: right
+  EXPECT_DOUBLE_EQ(scriptedStick(step, 3.5).yaw_rate_radps, 0.5);     // 3.5 rad: left is shorter
+  step.heading_rad = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_DOUBLE_EQ(scriptedStick(step, 1.0).yaw_rate_radps, 0.5);     // open loop: as given
 }
 
 }  // namespace

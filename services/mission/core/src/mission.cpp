@@ -48,8 +48,9 @@ std::vector<ScriptedCommand> loadCommandScript(const std::string& path) {
   std::string line;
   for (int line_no = 1; std::getline(in, line); ++line_no) {
     const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#' || std::isalpha(static_cast<unsigned char>(line[first]))) {
-      continue;
+    if (first == std::string::npos || line[first] == '#' ||
+        std::isalpha(static_cast<unsigned char>(line[first])) != 0) {
+      continue;  // blank, comment or header line
     }
     std::istringstream fields(line);
     ScriptedCommand c;
@@ -90,7 +91,8 @@ std::vector<ScriptedCommand> loadCommandScript(const std::string& path) {
 ScriptedCommand scriptedStick(const ScriptedCommand& step, double yaw_rad) {
   ScriptedCommand stick = step;
   if (std::isfinite(step.heading_rad) && std::isfinite(yaw_rad)) {
-    const double error = std::remainder(step.heading_rad - yaw_rad, 2.0 * M_PI);
+    constexpr double kTwoPi = 6.283185307179586;
+    const double error = std::remainder(step.heading_rad - yaw_rad, kTwoPi);
     const double limit = std::abs(step.yaw_rate_radps);
     stick.yaw_rate_radps = std::clamp(kScriptHeadingGainPerS * error, -limit, limit);
   }
