@@ -1,4 +1,5 @@
-"""`status` and `down`: read a run dir, print the table, stop a supervisor (or what it left)."""
+"""`status` and `down`: read a run dir, print the table (the ISSUES column lists non-zero
+reject, drop and timeout counters), stop a supervisor or clean up after a killed one."""
 import glob
 import json
 import os
@@ -13,8 +14,8 @@ from .runner import describe_exit, pid_alive, read_json, write_json_atomically
 # Loop-health counters (the first two a service has) and the counters that say something went
 # wrong (shown when non-zero).
 LOOP_KEYS = ("cycles", "cycle_ticks", "integrated", "updates", "esdf_published", "published")
-ISSUE_RE = re.compile(r"reject|malformed|drop|fail|timeout|overflow|oversize|missing|stale|"
-                      r"bad_|non_finite|(^|_)late($|_)|out_of")
+PROBLEM_COUNTER_RE = re.compile(r"reject|malformed|drop|fail|timeout|overflow|oversize|"
+                                r"missing|stale|bad_|non_finite|(^|_)late($|_)|out_of")
 
 
 def default_run_dir(root, launch_name):
@@ -128,14 +129,14 @@ def table(doc):
         st = s.get("status") or {}
         counters = st.get("counters") or {}
         loop = " ".join([f"{k}={counters[k]}" for k in LOOP_KEYS if k in counters][:2]) or "-"
-        issues = [f"{k}={v}" for k, v in counters.items()
-                  if ISSUE_RE.search(k) and isinstance(v, (int, float)) and v]
+        problems = [f"{k}={v}" for k, v in counters.items()
+                    if PROBLEM_COUNTER_RE.search(k) and isinstance(v, (int, float)) and v]
         if st.get("detail"):
-            issues.append(f"detail: {st['detail']}")
+            problems.append(f"detail: {st['detail']}")
         if s.get("state") == "starting" and s.get("waiting_for"):
-            issues.append(f"waiting for {s['waiting_for']}")
+            problems.append(f"waiting for {s['waiting_for']}")
         if s.get("state") in ("failed", "restarting") and s.get("exit_codes"):
-            issues.append(describe_exit(s["exit_codes"][-1]))
+            problems.append(describe_exit(s["exit_codes"][-1]))
         sim = st.get("sim_time_s")
         state = s.get("state", "?")
         if not doc["supervisor_alive"] and state in ("starting", "ready", "restarting"):
@@ -145,7 +146,7 @@ def table(doc):
                      f"{s.get('restarts', 0)}/{s.get('restart_budget', '?')}",
                      fmt_duration(s.get("uptime_s")),
                      f"{sim:.2f} s" if isinstance(sim, (int, float)) else "-",
-                     loop, ", ".join(issues) or "-"))
+                     loop, ", ".join(problems) or "-"))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
     for r in rows:
         lines.append("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1])
