@@ -1,4 +1,5 @@
 #include "trustfly/operator/operator_config.hpp"
+#include "trustfly/operator/synthetic_pilot.hpp"
 
 #include <gtest/gtest.h>
 
@@ -51,6 +52,25 @@ TEST(OperatorConfig, ErrorsNameTheKey) {
                 .find("operator.synthetic_pilot.camera_range_m"),
             std::string::npos);
   EXPECT_NE(errorOf("bogus: 1").find("operator.bogus"), std::string::npos);
+}
+
+TEST(OperatorConfig, ReadsPilotStyleAndTrustCouplingAndNamesTheKeyOnErrors) {
+  ConfigReader reader(YAML::Load("synthetic_pilot: {style: assistive, trust_coupling: 2.5}"),
+                      "operator");
+  const OperatorConfig c = loadOperatorConfig(reader);
+  EXPECT_EQ(c.pilot.style, PilotStyle::kAssistive);
+  EXPECT_DOUBLE_EQ(c.pilot.trust_coupling, 2.5);
+  ConfigReader empty(YAML::Node(), "operator");
+  const OperatorConfig d = loadOperatorConfig(empty);
+  EXPECT_EQ(d.pilot.style, PilotStyle::kGapChoosing);
+  EXPECT_EQ(d.pilot.trust_coupling, 1.0);
+
+  const std::string coupling = errorOf("synthetic_pilot: {trust_coupling: -1}");
+  EXPECT_NE(coupling.find("operator.synthetic_pilot.trust_coupling"), std::string::npos)
+      << coupling;
+  const std::string style = errorOf("synthetic_pilot: {style: zigzag}");
+  EXPECT_NE(style.find("operator.synthetic_pilot.style"), std::string::npos) << style;
+  EXPECT_NE(style.find("zigzag"), std::string::npos) << style;
 }
 
 }  // namespace

@@ -727,37 +727,6 @@ TEST(SyntheticPilot, AssistivePilotStuckTriesAnotherHeadingThenReturnsToTheGoal)
   EXPECT_EQ(pilot.intentHeading(), 0.0);
 }
 
-// ---- Config -------------------------------------------------------------------------------
-
-std::string operatorConfigError(const std::string& yaml) {
-  try {
-    ConfigReader reader(YAML::Load(yaml), "operator");
-    loadOperatorConfig(reader);
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
-
-TEST(SyntheticPilot, ConfigReadsStyleAndTrustCouplingAndNamesTheKeyOnErrors) {
-  ConfigReader reader(YAML::Load("synthetic_pilot: {style: assistive, trust_coupling: 2.5}"),
-                      "operator");
-  const OperatorConfig c = loadOperatorConfig(reader);
-  EXPECT_EQ(c.pilot.style, PilotStyle::kAssistive);
-  EXPECT_DOUBLE_EQ(c.pilot.trust_coupling, 2.5);
-  ConfigReader empty(YAML::Node(), "operator");
-  const OperatorConfig d = loadOperatorConfig(empty);
-  EXPECT_EQ(d.pilot.style, PilotStyle::kGapChoosing);
-  EXPECT_EQ(d.pilot.trust_coupling, 1.0);
-
-  const std::string coupling = operatorConfigError("synthetic_pilot: {trust_coupling: -1}");
-  EXPECT_NE(coupling.find("operator.synthetic_pilot.trust_coupling"), std::string::npos)
-      << coupling;
-  const std::string style = operatorConfigError("synthetic_pilot: {style: zigzag}");
-  EXPECT_NE(style.find("operator.synthetic_pilot.style"), std::string::npos) << style;
-  EXPECT_NE(style.find("zigzag"), std::string::npos) << style;
-}
-
 // ---- Closed-loop sanity --------------------------------------------------------------------
 
 TEST(SyntheticPilot, FliesAUnicycleThroughMediumForestsWithoutHittingTrees) {
