@@ -1,11 +1,39 @@
 #include "trustfly/simulator/controller.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 
 namespace trustfly::simulator {
 
 double yawOf(const Eigen::Matrix3d& R_WB) { return std::atan2(R_WB(1, 0), R_WB(0, 0)); }
+
+Eigen::Vector3d tiltPrioritizedAttitudeError(const Eigen::Matrix3d& R_WB,
+                                             const Eigen::Matrix3d& R_WB_desired) {
+  const Eigen::Vector3d b3 = R_WB.col(2);
+  const Eigen::Vector3d b3_desired = R_WB_desired.col(2);
+  const Eigen::Vector3d axis_W = b3.cross(b3_desired);
+  const double sin_tilt = axis_W.norm();
+  const double tilt_rad = std::atan2(sin_tilt, b3.dot(b3_desired));
+  Eigen::Vector3d tilt_W = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d R_tilt = Eigen::Matrix3d::Identity();
+  if (sin_tilt > 1e-12) {
+    const Eigen::Vector3d unit_axis_W = axis_W / sin_tilt;
+    tilt_W = tilt_rad * unit_axis_W;
+    R_tilt = Eigen::AngleAxisd(tilt_rad, unit_axis_W).toRotationMatrix();
+  } else if (tilt_rad > 1.0) {
+    // Thrust axis exactly reversed: tilt about body x (any axis normal to b3 will do).
+    tilt_W = tilt_rad * R_WB.col(0);
+    R_tilt = Eigen::AngleAxisd(tilt_rad, R_WB.col(0)).toRotationMatrix();
+  }
+  // Present attitude tilted onto the desired thrust axis; what is left is a turn about it.
+  const Eigen::Matrix3d yaw_only = (R_tilt * R_WB).transpose() * R_WB_desired;
+  const double yaw_error_rad = std::atan2(yaw_only(1, 0), yaw_only(0, 0));
+  Eigen::Vector3d e_R = -(R_WB.transpose() * tilt_W);
+  e_R.z() -= yaw_error_rad;
+  return e_R;
+}
 
 SE3Controller::SE3Controller(const ControllerConfig& config, const QuadrotorParams& params)
     : config_(config), params_(params), mixer_(params) {}
@@ -75,8 +103,13 @@ ControlOutput SE3Controller::compute(const QuadrotorState& state,
   const Eigen::Vector3d h = (m / force_norm) * (ref.jerk_W - b3.dot(ref.jerk_W) * b3);
   const Eigen::Vector3d omega_d(-h.dot(b2), h.dot(b1), yaw_rate_ref * b3.z());
 
-  // Attitude and rate errors (Lee eq. 10-11).
-  const Eigen::Vector3d e_R = 0.5 * vee(R_d.transpose() * R - R.transpose() * R_d);
+  // Attitude error, tilt first (the reduced-attitude split of Brescianini & D'Andrea 2018, as in
+  // PX4's attitude controller): the rotation that brings the thrust axis onto b3 and the yaw
+  // about it are taken apart, the tilt in the body x-y plane and the yaw about body z. To first
+  // order it equals Lee's e_R = vee(R_d^T R - R^T R_d) / 2 (eq. 10); unlike it, a large yaw
+  // error (up to pi, where Lee's error vanishes and turns the tilt error sideways) leaves the
+  // tilt the position loop asks for intact.
+  const Eigen::Vector3d e_R = tiltPrioritizedAttitudeError(R, R_d);
   const Eigen::Matrix3d R_rel = R.transpose() * R_d;
   const Eigen::Vector3d omega_d_B = R_rel * omega_d;
   const Eigen::Vector3d e_omega = state.body_rates_B - omega_d_B;

@@ -4,6 +4,7 @@ trustfly_add_gtest(NAME test_simulator_world
   LIBS trustfly::simulator
   LABELS unit)
 trustfly_add_gtest(NAME test_simulator_dynamics
-  SOURCES test_quadrotor.cpp test_tracking.cpp test_failsafe.cpp test_simulator_config.cpp
+  SOURCES test_quadrotor.cpp test_tracking.cpp test_attitude_error.cpp test_failsafe.cpp
+          test_simulator_config.cpp
   LIBS trustfly::simulator
   LABELS unit)

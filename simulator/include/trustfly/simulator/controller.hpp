@@ -71,4 +71,11 @@ inline Eigen::Vector3d vee(const Eigen::Matrix3d& m) { return {m(2, 1), m(0, 2),
 // Yaw of a rotation (ZYX convention), [rad].
 double yawOf(const Eigen::Matrix3d& R_WB);
 
+// Attitude error of the controller, body frame, in the sign of Lee's e_R (torque = -k_R e_R):
+// x, y = the rotation that tilts the present thrust axis onto the desired one (its axis normal
+// to body z), z = minus the remaining yaw about it, in (-pi, pi]. Equals Lee's
+// vee(R_d^T R - R^T R_d) / 2 to first order; keeps the full tilt at any yaw error.
+Eigen::Vector3d tiltPrioritizedAttitudeError(const Eigen::Matrix3d& R_WB,
+                                             const Eigen::Matrix3d& R_WB_desired);
+
 }  // namespace trustfly::simulator
