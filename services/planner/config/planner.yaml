@@ -12,6 +12,12 @@ planner:
   brakeable_within_s: 1.0            # a shorter plan must end where a checked brake is safe
                                      # (else brake now); 0 = off
 
+  escape:                            # at rest with no safe candidate: back away, nose held,
+    speed_mps: 0.25                  # to the most open spot in reach (0 = brake and wait);
+                                     # below simulator yaw_follow_min_speed_mps (0.3) so the
+                                     # nose keeps its heading
+    max_start_speed_mps: 0.3         # from a start this slow and not moving forwards
+
   safety:                            # hard check of every primitive and of what is published
     vehicle_radius_m: 0.2
     safety_margin_m: 0.1             # covers the motion between two samples

@@ -1,6 +1,7 @@
 // Planner safety fallbacks: the emergency brake is always published when nothing passes
-// the hard check, a start already inside the margin can still escape, and a current trajectory
-// invalidated by a newly seen obstacle is replaced by a brake instead of being kept.
+// the hard check, a start already inside the margin can still escape, a current trajectory
+// invalidated by a newly seen obstacle is replaced by a brake instead of being kept, and a
+// vehicle parked where no candidate passes backs away.
 #include <trustfly/planner/planner.hpp>
 #include <trustfly/planner/primitive.hpp>
 
@@ -112,12 +113,14 @@ TEST(PlannerEmergencyBrake, StartInsideTheRadiusCanStillFlyAwayButNotCloser) {
   EXPECT_NE(away.status.fallback, Fallback::kBrake);
   EXPECT_GE(minDistanceAlong(away.trajectory, behind), 0.15 - 0.01);
   EXPECT_GT(away.trajectory.evaluate(away.trajectory.endTime(), 0)->x(), 10.5);
-  // AND commanded towards a tree 0.15 m ahead, nothing but a brake is published
+  // AND commanded towards a tree 0.15 m ahead, no candidate is published: at rest it backs
+  // away (PlannerEscape), never closer than the start
   const AnalyticForestField ahead({Tree{10.0 + 0.15 + 0.25, 0.0, 0.25, 4.0}});
   in.field = &ahead;
   const PlanResult towards = planner.plan(in);
   ASSERT_TRUE(towards.has_trajectory);
-  EXPECT_EQ(towards.status.fallback, Fallback::kBrake);
+  EXPECT_EQ(towards.status.candidates, 0);
+  EXPECT_GE(minDistanceAlong(towards.trajectory, ahead), 0.15 - 0.01);
   EXPECT_LT(towards.trajectory.evaluate(towards.trajectory.endTime(), 0)->x(), 10.0 + 0.02);
 }
 
@@ -410,6 +413,69 @@ TEST(PlannerEmergencyBrake, ShortPublishedPlansEndWhereACheckedBrakeIsSafe) {
   EXPECT_GE(lowest_with, 0.3 - 1e-3);
   EXPECT_GT(unbrakeable_without, 0);
   EXPECT_LT(lowest_without, 0.2);
+}
+
+// Fastest horizontal speed along a trajectory, sampled every 5 ms.
+double maxSpeedAlong(const Trajectory& traj) {
+  double fastest = 0.0;
+  for (double t = traj.startTime(); t <= traj.endTime() + 1e-9; t += 0.005) {
+    fastest = std::max(fastest, traj.evaluate(t, 1)->head<2>().norm());
+  }
+  return fastest;
+}
+
+TEST(PlannerEscape, ParkedInFrontOfAWallItBacksAwaySlowlyNoseHeld) {
+  // GIVEN a vehicle at rest, nose along +x, 0.25 m from a closed wall of trunks ahead (inside
+  // radius 0.2 + margin 0.1), commanded forward: no candidate can pass
+  const AnalyticForestField field(wallAt(10.0 + 0.25));
+  PlannerInput in;
+  in.start.state.position_W = {10.0, 0.0, 1.5};
+  in.command = {1.0, 0.0, 0.0};
+  in.field = &field;
+  // WHEN planning with backing away on (the default) and off
+  Planner planner{PlannerConfig{}};
+  const PlanResult r = planner.plan(in);
+  PlannerConfig off_config;
+  off_config.escape.speed_mps = 0.0;
+  Planner off{off_config};
+  const PlanResult braked = off.plan(in);
+  // THEN without it only a brake comes out (the vehicle would stay parked)
+  ASSERT_TRUE(braked.has_trajectory);
+  EXPECT_EQ(braked.status.fallback, Fallback::kBrake);
+  // AND with it a primitive path leads away from the wall, no faster than the escape speed (so
+  // the simulator holds the nose), never closer than the start, and passing the hard check
+  ASSERT_TRUE(r.has_trajectory);
+  EXPECT_EQ(r.status.fallback, Fallback::kPrimitivePath);
+  EXPECT_NE(r.status.message.find("backing away"), std::string::npos) << r.status.message;
+  EXPECT_LT(r.trajectory.evaluate(r.trajectory.endTime(), 0)->x(), 10.0 - 0.2);
+  EXPECT_LE(maxSpeedAlong(r.trajectory), PlannerConfig{}.escape.speed_mps + 1e-3);
+  EXPECT_GE(minDistanceAlong(r.trajectory, field), 0.25 - 0.01);
+  SafetyChecker checker(PlannerConfig{}.safety);
+  checker.setLocalMapCenter(in.start.state.position_W);
+  checker.setStartDistance(0.25);
+  EXPECT_EQ(checker.checkTrajectory(field, r.trajectory, SafetyChecker::kPublishedSubsteps),
+            SafetyViolation::kNone);
+  // AND the next cycle, backing away nose first, keeps the nose's frame: the operator's
+  // forward is still +x, not the direction of motion
+  const StartState next =
+      replanStartState(r.trajectory, r.trajectory.startTime() + 0.5, 0.0, FlatOutput{}, 0.0);
+  EXPECT_LT(next.state.velocity_W.x(), -0.05);
+  EXPECT_EQ(next.yaw_rad, 0.0);
+}
+
+TEST(PlannerEscape, NeverBacksAwayWhileMovingForwards) {
+  // GIVEN the same wall approached at 0.2 m/s (slow, but forwards)
+  const AnalyticForestField field(wallAt(10.0 + 0.25));
+  Planner planner{PlannerConfig{}};
+  PlannerInput in;
+  in.start.state.position_W = {10.0, 0.0, 1.5};
+  in.start.state.velocity_W = {0.2, 0.0, 0.0};
+  in.command = {1.0, 0.0, 0.0};
+  in.field = &field;
+  // WHEN planning THEN it brakes first
+  const PlanResult r = planner.plan(in);
+  ASSERT_TRUE(r.has_trajectory);
+  EXPECT_EQ(r.status.fallback, Fallback::kBrake);
 }
 
 }  // namespace

@@ -83,6 +83,15 @@ double headingOr(const Eigen::Vector3d& velocity_W, double fallback_yaw_rad) {
   return speed_xy > 0.1 ? std::atan2(velocity_W.y(), velocity_W.x()) : fallback_yaw_rad;
 }
 
+// The tree's action grid without its vertical velocities (the escape tree: trunks are vertical,
+// so climbing or sinking while backing away buys no room).
+TreeConfig levelTree(TreeConfig tree) {
+  tree.vertical_velocity_min_mps = 0.0;
+  tree.vertical_velocity_max_mps = 0.0;
+  tree.vertical_velocity_count = 1;
+  return tree;
+}
+
 // Fréchet samples per primitive are bounded (stack buffer): 1.5 s / 0.1 s = 15 by default.
 constexpr int kMaxSamplesPerPrimitive = 64;
 
@@ -149,6 +158,10 @@ void validatePlannerConfig(const PlannerConfig& c) {
   if (!(c.selection.trust_sample_dt_s > 0.0)) fail("selection.trust_sample_dt_s", "must be > 0");
   if (!(c.human_primitive_duration_s > 0.0)) fail("human_primitive_duration_s", "must be > 0");
   if (c.tree.max_nodes < 2) fail("tree.max_nodes", "must be >= 2");
+  if (c.escape.speed_mps > c.escape.max_start_speed_mps) {
+    fail("escape.speed_mps", "must not exceed escape.max_start_speed_mps (an escape under way "
+                             "must be able to continue)");
+  }
   if (c.tree.duration_max_s / c.selection.frechet_dt_s > kMaxSamplesPerPrimitive) {
     fail("selection.frechet_dt_s", "too small: more than 64 samples per primitive");
   }
@@ -171,12 +184,16 @@ StartState replanStartState(const Trajectory& current, double now_s, double late
     start.state.acceleration_W = measured.acceleration_W;
   }
   start.yaw_rad = headingOr(start.state.velocity_W, measured_yaw_rad);
+  if (std::cos(start.yaw_rad - measured_yaw_rad) < 0.0) {
+    start.yaw_rad = measured_yaw_rad;
+  }
   return start;
 }
 
 Planner::Planner(const PlannerConfig& config)
     : config_(config),
       tree_(config.tree, config.safety),
+      escape_tree_(levelTree(config.tree), config.safety),
       checker_(config.safety),
       optimizer_(config.optimizer,
                  OptimizerLimits{config.safety.max_velocity_mps,
@@ -281,15 +298,57 @@ double Planner::treeTrust(int node, double dt_s, const TrustPredictor& predictor
 }
 
 bool Planner::buildPrimitivePath(int node, double start_time_s, Trajectory* out) {
-  tree_.chainTo(node, &chain_);
+  return buildPrimitivePath(tree_, node, start_time_s, out);
+}
+
+bool Planner::buildPrimitivePath(const PrimitiveTree& tree, int node, double start_time_s,
+                                 Trajectory* out) {
+  tree.chainTo(node, &chain_);
   std::vector<PolynomialPiece> pieces;
   pieces.reserve(chain_.size());
   for (const int n : chain_) {
-    const TreeNode& tn = tree_.nodes()[static_cast<size_t>(n)];
+    const TreeNode& tn = tree.nodes()[static_cast<size_t>(n)];
     pieces.push_back(PolynomialPiece{tn.duration_s, tn.coeffs_W});
   }
   *out = Trajectory(start_time_s, std::move(pieces));
   return out->isValid();
+}
+
+bool Planner::buildEscape(const StartState& start, const DistanceField& field, Trajectory* out) {
+  const EscapeConfig& escape = config_.escape;
+  if (!(escape.speed_mps > 0.0)) return false;
+  const Eigen::Vector2d v_xy = start.state.velocity_W.head<2>();
+  const Eigen::Vector2d nose(std::cos(start.yaw_rad), std::sin(start.yaw_rad));
+  if (v_xy.norm() > escape.max_start_speed_mps || v_xy.dot(nose) > 0.05) return false;
+  // The operator's tree turned round (its level frame faces away from the nose) and level.
+  UnicycleCommand back;
+  back.forward_velocity_mps = escape.speed_mps;
+  escape_tree_.build(start.state, start.yaw_rad + M_PI, back, Eigen::Vector3d::Zero(), field,
+                     checker_);
+  const auto& nodes = escape_tree_.nodes();
+  order_.clear();
+  selection_cost_.assign(nodes.size(), -std::numeric_limits<double>::infinity());
+  for (int n = 1; n < static_cast<int>(nodes.size()); ++n) {
+    double d = 0.0;
+    if (field.distance(nodes[static_cast<size_t>(n)].end_position_W, &d) && std::isfinite(d)) {
+      selection_cost_[static_cast<size_t>(n)] = d;
+      order_.push_back(n);
+    }
+  }
+  // Most open end first; the first that passes the published check (finer than the tree's).
+  std::stable_sort(order_.begin(), order_.end(), [&](int a, int b) {
+    return selection_cost_[static_cast<size_t>(a)] > selection_cost_[static_cast<size_t>(b)];
+  });
+  constexpr int kMaxTries = 16;
+  for (int i = 0; i < std::min(kMaxTries, static_cast<int>(order_.size())); ++i) {
+    if (buildPrimitivePath(escape_tree_, order_[static_cast<size_t>(i)], start.time_s, out) &&
+        checker_.checkTrajectory(field, *out, SafetyChecker::kPublishedSubsteps) ==
+            SafetyViolation::kNone &&
+        endsBrakeable(field, *out)) {
+      return true;
+    }
+  }
+  return false;
 }
 
 bool Planner::optimizePath(int node, const StartState& start, const DistanceField& field,
@@ -726,7 +785,11 @@ PlanResult Planner::plan(const PlannerInput& input) {
     // no brake that passes, flying on along a short plan accelerated towards the obstacle every
     // cycle (unit test: a wall 1.8 m ahead at 1.8 m/s). It is published only when there is no
     // brake at all (the field has no answer along any, or emergency_brake is off).
-    if (buildBrake(relaxed, field, input.current, &result.trajectory, &status)) {
+    if (buildEscape(relaxed, field, &result.trajectory)) {
+      result.has_trajectory = true;
+      status.fallback = Fallback::kPrimitivePath;
+      status.message = "no safe candidate at rest, backing away";
+    } else if (buildBrake(relaxed, field, input.current, &result.trajectory, &status)) {
       result.has_trajectory = true;
       status.fallback = Fallback::kBrake;
       status.message = has_unbrakeable_ ? "selected path ends where no brake is safe, braking"

@@ -18,6 +18,11 @@ PlannerConfig plannerConfigFromYaml(const YAML::Node& planner_node) {
   c.optimizer.ground_z_m = ground_z_m;
   c.safety.ground_z_m = ground_z_m;
 
+  ConfigReader e = r.child("escape");
+  e.read("speed_mps", &c.escape.speed_mps, 0.0, 1.0);
+  e.read("max_start_speed_mps", &c.escape.max_start_speed_mps, 0.0, 1.0);
+  e.finish();
+
   ConfigReader s = r.child("safety");
   s.read("vehicle_radius_m", &c.safety.vehicle_radius_m, 0.0, 2.0);
   s.read("safety_margin_m", &c.safety.safety_margin_m, 0.0, 2.0);

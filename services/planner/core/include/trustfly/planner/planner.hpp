@@ -80,6 +80,19 @@ struct SelectionConfig {
   double trust_sample_dt_s{0.05};  // the trust model's sampling interval
 };
 
+// Backing away from where the vehicle is parked. At rest (or already backing away) with no safe
+// candidate, the operator's direction is blocked closer than the tree's turns can avoid (at
+// 1.5 m/s and 0.75 rad/s they bend on a 2 m radius): braking again would park it there until
+// the timeout. The planner then flies a slow primitive path backwards, away from the nose,
+// to the most open spot within its reach (largest ESDF distance at its end), and tries the
+// operator's tree again from there every cycle. The speed stays below the simulator's
+// yaw_follow_min_speed_mps so the nose, and with it the camera and the operator's frame,
+// holds its heading.
+struct EscapeConfig {
+  double speed_mps{0.25};            // 0: never back away (brake and wait)
+  double max_start_speed_mps{0.3};   // only from a start this slow, not moving forwards
+};
+
 struct PlannerConfig {
   PlannerMode mode{PlannerMode::kTrustAware};
   double max_operator_velocity_mps{2.0};   // |v_x| is clamped to this (SPEC 3.5)
@@ -93,6 +106,7 @@ struct PlannerConfig {
   // shorter, with one of the checked brakes from its end (endsBrakeable); 0: only the hard
   // check along it.
   double brakeable_within_s{1.0};
+  EscapeConfig escape;
   SafetyConfig safety;
   TreeConfig tree;
   SelectionConfig selection;
@@ -114,7 +128,9 @@ struct StartState {
 // Re-planning start (SPEC 3.5): the state predicted on the current trajectory at now + latency,
 // so successive trajectories join smoothly. Falls back to the measured state (position,
 // velocity; higher derivatives zero) when the current trajectory does not cover that time or is
-// not finite. Yaw: heading of the velocity when faster than 0.1 m/s, else `measured_yaw_rad`.
+// not finite. Yaw (the level frame of the operator's command): heading of the velocity when
+// faster than 0.1 m/s and within 90 degrees of the nose (the nose follows the velocity, a
+// controller lag behind it), else `measured_yaw_rad` (hovering, or backing away nose first).
 StartState replanStartState(const Trajectory& current, double now_s, double latency_s,
                             const FlatOutput& measured, double measured_yaw_rad);
 
@@ -215,6 +231,8 @@ class Planner {
   // predicted once per cycle (memo in tree_trust_done_).
   double treeTrust(int node, double dt_s, const TrustPredictor& predictor);
   bool buildPrimitivePath(int node, double start_time_s, Trajectory* out);
+  bool buildPrimitivePath(const PrimitiveTree& tree, int node, double start_time_s,
+                          Trajectory* out);
   bool optimizePath(int node, const StartState& start, const DistanceField& field,
                     const TrustWeights& lambda, PlanResult* result);
   // Whether a trajectory that passed the hard check covers brakeable_within_s: it is at least
@@ -224,6 +242,9 @@ class Planner {
   // gets there). A plan that fails this is published only when no checked brake from the start
   // passes either (then it is still safer than an emergency brake).
   bool endsBrakeable(const DistanceField& field, const Trajectory& trajectory) const;
+  // The backing-away path of EscapeConfig from `start` when it applies (at rest or already
+  // backing away, escape on): built, hard-checked and brakeable, else false.
+  bool buildEscape(const StartState& start, const DistanceField& field, Trajectory* out);
   // `current`: the trajectory being flown (may be null); when it is a brake to rest, continuing
   // it is the first emergency candidate.
   bool buildBrake(const StartState& start, const DistanceField& field, const Trajectory* current,
@@ -231,6 +252,7 @@ class Planner {
 
   PlannerConfig config_;
   PrimitiveTree tree_;
+  PrimitiveTree escape_tree_;  // level, reversed (buildEscape)
   SafetyChecker checker_;
   TrajectoryOptimizer optimizer_;
   PrimitiveSolver human_solver_;
