@@ -125,6 +125,9 @@ TEST(Participant, TwoLocalhostParticipantsDiscoverAndExchange) {
 // host must see trustfly's topics and reach its readers, both ways. DISABLED_: the peer multicasts
 // out of every interface, so this runs only inside the namespace of
 // tests/integration/loopback/loopback_only_test.sh (--gtest_also_run_disabled_tests).
+// Both sides match before any echo counts: this test sends once its writer and reader have
+// matched, the peer echoes once its own writer and reader have (the echo topic is volatile), so
+// every one of the peer's 5 echoes must arrive.
 TEST(Participant, DISABLED_ExchangesWithAVendorDefaultParticipantOnTheHost) {
   const TopicSpec<trustfly_msgs::msg::VehicleStatePubSubType> echo{
       "/trustfly_test/echo", "ros2_default", false, "as received", "vendor_default_peer"};
@@ -156,8 +159,10 @@ TEST(Participant, DISABLED_ExchangesWithAVendorDefaultParticipantOnTheHost) {
   int status = 0;
   waitpid(pid, &status, 0);
   ASSERT_TRUE(matched) << "the vendor-default participant and trustfly's did not match both ways";
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-  EXPECT_GE(reader.received(), 5u);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << "vendor_default_peer exit status " << status << " (3: fewer echoes than asked, 4: its "
+      << "endpoints never matched)";
+  EXPECT_GE(reader.received(), 5u) << "echoes received of the 5 the peer sent";
   EXPECT_GT(last_echo, 1000u);
 }
 

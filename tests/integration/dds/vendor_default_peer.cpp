@@ -2,6 +2,10 @@
 // shared memory; no trustfly profile loaded), as a ROS 2 tool or any default Fast DDS program on
 // the host would be. It reads /trustfly/vehicle_state and echoes every sample it receives on
 // /trustfly_test/echo, until --count samples were echoed (exit 0) or --timeout-s passed (exit 3).
+// It echoes only once its writer and its reader have both matched (bounded by --timeout-s; exit 4
+// if they never do): the echo topic is volatile, so an echo written before this writer has matched
+// trustfly's reader would never reach it. Every echo written after that is delivered (reliable,
+// keep-all), so trustfly receives exactly the --count echoes this peer reports.
 // Multicasts out of every interface: run it only inside a network namespace of the test's own.
 //   trustfly_test_vendor_default_peer --count N [--timeout-s S] [--domain D]
 #include "trustfly_msgs/msg/VehicleStatePubSubTypes.h"
@@ -55,13 +59,35 @@ int main(int argc, char** argv) {
   fdds::DataReaderQos reader_qos = fdds::DATAREADER_QOS_DEFAULT;
   reader_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   fdds::DataReader* reader = subscriber->create_datareader(in_topic, reader_qos);
-  fdds::DataWriter* writer = publisher->create_datawriter(out_topic, fdds::DATAWRITER_QOS_DEFAULT);
+  fdds::DataWriterQos writer_qos = fdds::DATAWRITER_QOS_DEFAULT;
+  writer_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  writer_qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;  // no echo replaced before it is acked
+  fdds::DataWriter* writer = publisher->create_datawriter(out_topic, writer_qos);
   if (reader == nullptr || writer == nullptr) {
     std::fprintf(stderr, "vendor_default_peer: cannot create the reader or the writer\n");
     return 2;
   }
-  int echoed = 0;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  const auto matched = [&] {
+    fdds::PublicationMatchedStatus pub;
+    fdds::SubscriptionMatchedStatus sub;
+    return writer->get_publication_matched_status(pub) == ReturnCode_t::RETCODE_OK &&
+           reader->get_subscription_matched_status(sub) == ReturnCode_t::RETCODE_OK &&
+           pub.current_count > 0 && sub.current_count > 0;
+  };
+  while (!matched() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (!matched()) {
+    std::fprintf(stderr, "vendor_default_peer: writer and reader not both matched within %.0f s\n",
+                 timeout_s);
+    participant->delete_contained_entities();
+    factory->delete_participant(participant);
+    return 4;
+  }
+  std::printf("vendor_default_peer: writer and reader matched\n");
+  std::fflush(stdout);
+  int echoed = 0;
   while (echoed < count && std::chrono::steady_clock::now() < deadline) {
     trustfly_msgs::msg::VehicleState sample;
     fdds::SampleInfo info;
