@@ -12,9 +12,17 @@ restart budget lasts, and returns when the service marked `mission_end` exits wi
 SIGINT/SIGTERM (SIGINT to every service, SIGKILL after `grace_s`; a second signal kills at once),
 or when something fails for good. `fly` runs orchestration/launch/mission.yaml through it.
 
+DDS domain: every run holds the lock of its domain (domains.py: an flock'ed
+/tmp/trustfly-domains/domain-<N>.lock naming the mission, or TRUSTFLY_DOMAIN_LOCK_DIR) from
+before its first service starts until its last one has stopped. A domain held by another
+running mission (its lock, or trustfly services of a run dir running with that ROS_DOMAIN_ID)
+is refused with exit code 2 and a message naming that mission. `fly` and `experiment
+--distributed` pick a free domain when none is given (domains.AUTO_DOMAINS).
+
 Run dir (default out/run-<launch name>; the services' working directory):
   supervisor.pid          the supervisor's pid (removed when it ends)
-  supervisor.json         {"launch", "state", "pid", "domain_id", "exit_code", "reason",
+  supervisor.json         {"launch", "state", "pid", "domain_id", "domain_source",
+                           "domain_lock", "exit_code", "reason",
                            "network", "services": {NAME: {"pid", "state", "restarts",
                            "restart_budget", "exit_codes", "host", "started_at", "log",
                            "status_file", "command", ...}}}; rewritten atomically on every change
@@ -31,8 +39,8 @@ Run dir (default out/run-<launch name>; the services' working directory):
 Exit codes of `up`:
   0        the mission ended: the `mission_end` service exited with 0
   1        internal error of the supervisor (a bug; services are stopped anyway)
-  2        bad command line or launch file (the message names the key), or an executable
-           that does not exist
+  2        bad command line or launch file (the message names the key), an executable
+           that does not exist, or a DDS domain held by another running mission
   3        the emulated hosts cannot be made (not root, no `ip netns`, a command failed)
   4        the launch file's `timeout_s` (wall clock) passed
   5        another supervisor runs in this run dir
@@ -50,7 +58,8 @@ Launch file (YAML; unknown keys, missing keys and bad types are errors naming th
   name: mission                  # [a-z][a-z0-9_-]*, default: the file name
   description: text
   params: {forest: dense, lockstep_flag: [--lockstep]}  # defaults; `up --set forest=sparse`
-  domain_id: 0                   # optional: default ROS_DOMAIN_ID, else 0 (`up --domain` wins)
+  domain_id: 0                   # optional: default ROS_DOMAIN_ID, else 0 (`up --domain` wins);
+                                 # locked for the run (refused while another mission holds it)
   status_period_s: 0.25          # passed to every service as --status-period-s
   grace_s: 10                    # SIGINT -> SIGKILL
   timeout_s: 600                 # optional wall-clock limit of the run (exit 4)

@@ -84,7 +84,8 @@ def add_commands(sub, root, build):
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a launch file parameter (repeatable)")
     s.add_argument("--domain", type=int, help="DDS domain id (default: the launch file's "
-                   "domain_id, else ROS_DOMAIN_ID, else 0)")
+                   "domain_id, else ROS_DOMAIN_ID, else 0); refused with exit code 2 while "
+                   "another running mission holds it")
     s.set_defaults(func=lambda a: cmd_up(a, root, build))
     s = sub.add_parser("status", help="the services of a running (or finished) launch")
     s.add_argument("--run-dir", help="run dir (default: the one under out/ whose supervisor runs)")

@@ -13,7 +13,7 @@ import subprocess
 import threading
 import time
 
-from . import netemu
+from . import domains, netemu
 from .launch import LaunchError
 
 EXIT_OK = 0
@@ -107,13 +107,25 @@ class ServiceRun:
 
 class Supervisor:
     def __init__(self, launch, run_dir, root, domain_id=None, qos_file=None, log=None,
-                 extra_env=None):
+                 extra_env=None, domain_lease=None, kind="up"):
         self.launch = launch
         self.run_dir = os.path.abspath(run_dir)
         self.root = root
-        self.domain_id = (domain_id if domain_id is not None else
-                          launch.domain_id if launch.domain_id is not None else
-                          int(os.environ.get("ROS_DOMAIN_ID", "0") or 0))
+        # The domain: a lease taken by the caller (fly, experiment), else --domain, the launch
+        # file's domain_id, ROS_DOMAIN_ID, 0; run() then takes its lock (domains.py).
+        self.domain_lease = domain_lease
+        self.own_lease = False
+        self.kind = kind
+        if domain_lease is not None:
+            self.domain_id, self.domain_source = domain_lease.domain, domain_lease.source
+        elif domain_id is not None:
+            self.domain_id, self.domain_source = domain_id, "--domain"
+        elif launch.domain_id is not None:
+            self.domain_id, self.domain_source = launch.domain_id, "launch file"
+        elif os.environ.get("ROS_DOMAIN_ID"):
+            self.domain_id, self.domain_source = int(os.environ["ROS_DOMAIN_ID"]), "ROS_DOMAIN_ID"
+        else:
+            self.domain_id, self.domain_source = 0, "default"
         self.qos_file = qos_file or os.path.join(root, "orchestration", "qos", "profiles.xml")
         self.say = log or (lambda msg: print(f"[supervisor] {msg}", flush=True))
         self.extra_env = dict(extra_env or {})
@@ -140,6 +152,8 @@ class Supervisor:
                           "params": self.launch.params},
                "state": self.state, "pid": os.getpid(), "started_at": self.started_at,
                "domain_id": self.domain_id, "exit_code": self.exit_code, "reason": self.reason,
+               "domain_source": self.domain_source,
+               "domain_lock": self.domain_lease.path if self.domain_lease else None,
                "network": self.network.describe(),
                "services": {r.svc.name: r.to_json(r.svc.host or "local") for r in self.runs}}
         write_json_atomically(self.json_path, doc)
@@ -162,6 +176,34 @@ class Supervisor:
         with open(self.pid_path, "w", encoding="utf-8") as f:
             f.write(f"{os.getpid()}\n")
         return 0
+
+    def take_domain(self):
+        """Holds the domain's lock for the whole run (domains.py): the caller's lease (its
+        record now names this process and run dir), else a lease of our own. None, or the
+        exit code when the domain is held by another running mission (EXIT_USAGE)."""
+        if self.domain_lease is not None:
+            self.domain_lease.update(pid=os.getpid(), run_dir=self.run_dir)
+            return None
+        info = domains.mission_info(self.kind, domains.mission_description(self.launch.params)
+                                    or f"launch file {self.launch.path}", self.run_dir,
+                                    self.launch.params, launch=self.launch.name)
+        try:
+            self.domain_lease = domains.acquire(self.domain_id, info, self.domain_source)
+        except domains.DomainBusy as e:
+            free = domains.free_domain(exclude=(self.domain_id,))
+            hint = (f"`up --domain {free}` ({free} is free now)" if free is not None else
+                    "`up --domain M` with a domain no mission holds")
+            self.reason = e.summary()
+            self.say(f"error: {e.message(hint)}")
+            return EXIT_USAGE
+        except (OSError, ValueError) as e:
+            self.reason = f"cannot take the lock of DDS domain {self.domain_id}: {e}"
+            self.say(f"error: {self.reason}")
+            return EXIT_INTERNAL
+        self.own_lease = True
+        self.say(f"DDS domain {self.domain_id} ({self.domain_source}; join with "
+                 f"ROS_DOMAIN_ID={self.domain_id}; lock {self.domain_lease.path})")
+        return None
 
     # -- signals ---------------------------------------------------------------------------------
     def on_signal(self, signum, frame):
@@ -420,6 +462,13 @@ class Supervisor:
             self.say(f"another supervisor (pid {other}) runs in {self.run_dir}; "
                      f"`trustfly down --run-dir {self.run_dir}` first")
             return EXIT_BUSY
+        rc = self.take_domain()
+        if rc is not None:
+            try:
+                os.unlink(self.pid_path)
+            except OSError:
+                pass
+            return rc
         handlers = {}
         if threading.current_thread() is threading.main_thread():
             handlers = {s: signal.signal(s, self.on_signal)
@@ -474,6 +523,8 @@ class Supervisor:
                 os.unlink(self.pid_path)
             except OSError:
                 pass
+            if self.own_lease:      # every service has stopped: the domain is free again
+                self.domain_lease.release()
 
 
 def tail(path, n=15):

@@ -4,6 +4,15 @@ add_test(NAME system.sparse_mission_both_methods
 set_tests_properties(system.sparse_mission_both_methods PROPERTIES
   LABELS system TIMEOUT 900 RESOURCE_LOCK dds)
 
+# Two missions on one machine: started at the same moment with default flags, each flies on a
+# free DDS domain of its own and equals the batch flight; a third one on an occupied domain is
+# refused at once (exit 2) naming the running mission (docs/reliability.md, "Missions on one
+# machine").
+add_test(NAME system.two_missions_on_one_machine
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fly_two_missions.py ${CMAKE_BINARY_DIR})
+set_tests_properties(system.two_missions_on_one_machine PROPERTIES
+  LABELS system TIMEOUT 600 RESOURCE_LOCK dds)
+
 # A live mission flown over /cmd_vel by the Cyclone DDS peer (a ROS 2 stand-in), cut at
 # 15 s of sim time. Its own domain (TRUSTFLY_ROS2_MISSION_DOMAIN) so a stray participant of another
 # run cannot fly it; the services come from this build tree (TRUSTFLY_BUILD_DIR).

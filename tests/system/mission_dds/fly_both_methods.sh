@@ -18,7 +18,8 @@ trap 'rm -rf "$work"' EXIT
 fail=0; passed=0
 for method in trust-aware trust-unaware; do
   out="$work/$method"
-  ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-0} "$root/orchestration/trustfly" fly --no-build --forest sparse \
+  # the caller's ROS_DOMAIN_ID if set, else fly picks a free domain
+  "$root/orchestration/trustfly" fly --no-build --forest sparse \
     --method "$method" --pilot synthetic:1 --seed 1 --out "$out" > "$work/$method.log" 2>&1
   rc=$?
   if [[ $rc -ne 0 || ! -f $out/metrics.json ]]; then

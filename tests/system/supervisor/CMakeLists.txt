@@ -7,6 +7,13 @@ add_test(NAME integration.supervisor_launch_files_and_runs
 set_tests_properties(integration.supervisor_launch_files_and_runs PROPERTIES
   LABELS integration TIMEOUT 180)
 
+# The DDS domain lock of every mission (orchestration/supervisor/domains.py), in a private lock
+# dir: simultaneous allocations, a dead holder's lock taken over, held domains refused.
+add_test(NAME integration.supervisor_domain_lock
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_domains.py)
+set_tests_properties(integration.supervisor_domain_lock PROPERTIES
+  LABELS integration TIMEOUT 60)
+
 set(_services_built TRUE)
 foreach(_target trustfly-sim trustfly-perception trustfly-trust trustfly-planner trustfly-operator)
   if(NOT TARGET ${_target})
