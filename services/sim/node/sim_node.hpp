@@ -51,29 +51,31 @@ struct SimNodeOptions {
 };
 
 // What the node counted; printed as one line on exit.
-// Atomic: the run thread counts, the status thread (service runner) reads.
+// Atomic: the run thread counts, the status thread (service runner) reads (sequentially
+// consistent increments; a line() reads each counter once, not a snapshot of all of them).
 struct SimCounters {
-  std::uint64_t state_ticks{0};
-  std::uint64_t cycle_ticks{0};
-  std::uint64_t clouds_published{0};
-  std::uint64_t cloud_loan_failures{0};
-  std::uint64_t cloud_points_truncated{0};
-  std::uint64_t statuses_received{0};
-  std::uint64_t statuses_malformed{0};
-  std::uint64_t statuses_late{0};          // lockstep: arrived after their tick was given up
-  std::uint64_t status_wait_timeouts{0};
-  std::uint64_t trust_states_received{0};
-  std::uint64_t trust_states_malformed{0};
-  std::uint64_t trust_wait_timeouts{0};    // lockstep: TrustState(n) not there in time
-  std::uint64_t trajectories_received{0};
-  std::uint64_t trajectories_applied{0};
-  std::uint64_t trajectories_rejected{0};  // malformed on the wire or refused by the follower
-  std::uint64_t trajectories_unused{0};    // superseded or not announced by their status
-  std::uint64_t trajectory_wait_timeouts{0};
-  std::uint64_t collision_events{0};
-  std::uint64_t watchdog_brakes{0};         // plans cut by the plan watchdog
-  std::uint64_t resumed_at_tick{0};         // 0: started from scratch
-  std::uint64_t checkpoint_commits{0};
+  using Counter = std::atomic<std::uint64_t>;  // counted on the run thread, read anywhere
+  Counter state_ticks{0};
+  Counter cycle_ticks{0};
+  Counter clouds_published{0};
+  Counter cloud_loan_failures{0};
+  Counter cloud_points_truncated{0};
+  Counter statuses_received{0};
+  Counter statuses_malformed{0};
+  Counter statuses_late{0};  // lockstep: arrived after their tick was given up
+  Counter status_wait_timeouts{0};
+  Counter trust_states_received{0};
+  Counter trust_states_malformed{0};
+  Counter trust_wait_timeouts{0};  // lockstep: TrustState(n) not there in time
+  Counter trajectories_received{0};
+  Counter trajectories_applied{0};
+  Counter trajectories_rejected{0};  // malformed on the wire or refused by the follower
+  Counter trajectories_unused{0};    // superseded or not announced by their status
+  Counter trajectory_wait_timeouts{0};
+  Counter collision_events{0};
+  Counter watchdog_brakes{0};  // plans cut by the plan watchdog
+  Counter resumed_at_tick{0};  // 0: started from scratch
+  Counter checkpoint_commits{0};
   std::string line() const;
 };
 

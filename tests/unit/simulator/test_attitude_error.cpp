@@ -5,8 +5,9 @@
 #include "trustfly/simulator/controller.hpp"
 #include "trustfly/simulator/simulator.hpp"
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 
 #include <cmath>
 #include <random>

@@ -159,8 +159,9 @@ void validatePlannerConfig(const PlannerConfig& c) {
   if (!(c.human_primitive_duration_s > 0.0)) fail("human_primitive_duration_s", "must be > 0");
   if (c.tree.max_nodes < 2) fail("tree.max_nodes", "must be >= 2");
   if (c.escape.speed_mps > c.escape.max_start_speed_mps) {
-    fail("escape.speed_mps", "must not exceed escape.max_start_speed_mps (an escape under way "
-                             "must be able to continue)");
+    fail("escape.speed_mps",
+         "must not exceed escape.max_start_speed_mps (an escape under way must be able to "
+         "continue)");
   }
   if (c.tree.duration_max_s / c.selection.frechet_dt_s > kMaxSamplesPerPrimitive) {
     fail("selection.frechet_dt_s", "too small: more than 64 samples per primitive");

@@ -89,8 +89,8 @@ struct SelectionConfig {
 // yaw_follow_min_speed_mps so the nose, and with it the camera and the operator's frame,
 // holds its heading.
 struct EscapeConfig {
-  double speed_mps{0.25};            // 0: never back away (brake and wait)
-  double max_start_speed_mps{0.3};   // only from a start this slow, not moving forwards
+  double speed_mps{0.25};           // 0: never back away (brake and wait)
+  double max_start_speed_mps{0.3};  // only from a start this slow, not moving forwards
 };
 
 struct PlannerConfig {
