@@ -14,6 +14,12 @@ add_test(NAME integration.supervisor_domain_lock
 set_tests_properties(integration.supervisor_domain_lock PROPERTIES
   LABELS integration TIMEOUT 60)
 
+# No test disappears silently: the skip policy of `orchestration/trustfly test` on a scratch
+# CTest project (skipped and disabled tests counted; in CI only allow-listed ones pass).
+add_test(NAME integration.ci_skip_policy
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_skip_policy.py ${CMAKE_BINARY_DIR})
+set_tests_properties(integration.ci_skip_policy PROPERTIES LABELS integration TIMEOUT 60)
+
 set(_services_built TRUE)
 foreach(_target trustfly-sim trustfly-perception trustfly-trust trustfly-planner trustfly-operator)
   if(NOT TARGET ${_target})
