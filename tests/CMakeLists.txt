@@ -21,6 +21,11 @@ foreach(kind unit integration system)
             set(_enabled FALSE)
           endif()
         endforeach()
+      elseif(_name STREQUAL "experiment")
+        # `trustfly experiment` over the batch mission binary.
+        if("services/mission" IN_LIST TRUSTFLY_COMPONENTS)
+          set(_enabled TRUE)
+        endif()
       elseif(_name MATCHES "_dds$")
         # <service>_dds: the DDS tests of a service node, built with that service.
         string(REGEX REPLACE "_dds$" "" _service ${_name})

@@ -177,10 +177,11 @@ class CellView:
     """The flights of one (pilot style, trust coupling) cell, keyed (forest, method, pilot,
     seed). A subject is a (pilot, seed): one pilot in one seeded forest."""
 
-    def __init__(self, style, coupling, by_key):
+    def __init__(self, style, coupling, by_key, failed=None):
         self.style = style
         self.coupling = coupling
         self.by_key = by_key
+        self.failed = failed or {}  # (forest, method, pilot, seed) -> error of a failed flight
         present = {k[0] for k in by_key}
         self.forests = [f for f in rd.FORESTS if f in present] + sorted(present -
                                                                         set(rd.FORESTS))
@@ -204,6 +205,19 @@ class CellView:
         return [subj for subj in self.subjects(forest)
                 if all((forest, m) + subj in self.by_key for m in rd.METHODS)]
 
+    def incompletePairs(self, forest):
+        """[(subject, [(method, error or None)])]: the (pilot, seed) of the density with a
+        method missing (failed: its error; not in flights.csv: None). The paired statistics
+        skip them."""
+        keys = [k for k in list(self.by_key) + list(self.failed) if k[0] == forest]
+        out = []
+        for subj in sorted({(p, s) for (_, _, p, s) in keys}):
+            missing = [(m, self.failed.get((forest, m) + subj)) for m in rd.METHODS
+                       if (forest, m) + subj not in self.by_key]
+            if missing:
+                out.append((subj, missing))
+        return out
+
     def row(self, forest, method, subject):
         return self.by_key.get((forest, method) + tuple(subject))
 
@@ -222,7 +236,11 @@ class Experiment:
     def __init__(self, rows):
         self.notes = []
         self.by_key = {}  # (style, coupling, forest, method, pilot, seed) -> row
+        self.failed = []  # rows of flights that failed for good (non-empty `error`)
         for row in rows:
+            if row.get(rd.ERROR_COLUMN):
+                self.failed.append(row)
+                continue
             if row["method"] not in rd.METHODS:
                 self.notes.append(f"ignored flight with unknown method '{row['method']}'")
                 continue
@@ -231,11 +249,16 @@ class Experiment:
             if key in self.by_key:
                 self.notes.append(f"duplicate flight {rd.flightDirNameOf(row)}: kept the last row")
             self.by_key[key] = row
-        cells = {}
+        cells, failed = {}, {}
         for (style, coupling, *rest), row in self.by_key.items():
             cells.setdefault((style, coupling), {})[tuple(rest)] = row
+        for row in self.failed:
+            cell = (row["pilot_style"], float(row["pilot_trust_coupling"]))
+            key = (row["forest"], row["method"], row["pilot"], row["seed"])
+            failed.setdefault(cell, {})[key] = row[rd.ERROR_COLUMN]
         order = sorted(cells, key=lambda c: (_styleOrder(c[0]), c[1]))
-        self.cells = [CellView(style, coupling, cells[(style, coupling)])
+        self.cells = [CellView(style, coupling, cells[(style, coupling)],
+                               failed.get((style, coupling)))
                       for style, coupling in order]
         self.styles = sorted({c.style for c in self.cells}, key=_styleOrder)
         self.couplings = sorted({c.coupling for c in self.cells})
@@ -664,6 +687,7 @@ def cellSections(view, results, level, with_paper):
               f"{rs.backendDescription()}. W = min(W+, W−). The bootstrap CIs resample the "
               "pairs; the relative change is (mean aware − mean unaware) / |mean unaware|.", ""]
     lines += pairedMarkdown(cellResults(results, view, [k for k, _, _ in PAIRED_METRICS]))
+    lines += [""] + incompletePairsLines(view)
     lines += ["", f"{h} Diagnostics", "",
               "Mean ± std over the flights of each method (n/a: not in flights.csv). Trust "
               "factors S, F, P, C and the pilot's own trust are time averages; λ_t, λ_o, Ξ_thr, "
@@ -673,6 +697,27 @@ def cellSections(view, results, level, with_paper):
     lines += ["", f"{h} Completion, safety and planner timing", ""]
     lines += safetyMarkdown(view)
     return lines
+
+
+def incompleteText(subject, missing):
+    parts = [f"{m} {'failed: ' + error if error else 'not flown'}" for m, error in missing]
+    return f"pilot/seed {subjectText(subject)} ({'; '.join(parts)})"
+
+
+def incompletePairsLines(view):
+    """The pairs the paired statistics skip, per density, with why."""
+    skipped = [(forest, subj, missing) for forest in view.forests
+               for subj, missing in view.incompletePairs(forest)]
+    if not skipped:
+        return ["Every (pilot, seed) flew both methods: no pair skipped."]
+    lines = [f"Skipped {len(skipped)} incomplete pair(s) (a method failed or was not flown; "
+             "they are in no paired statistic above):", ""]
+    lines += [f"- {forest}: {incompleteText(subj, missing)}" for forest, subj, missing in skipped]
+    return lines
+
+
+def failedFlightsLines(exp):
+    return [f"- `{rd.flightDirNameOf(r)}`: {r[rd.ERROR_COLUMN]}" for r in exp.failed]
 
 
 def buildMarkdown(exp, results, figure_notes, out_dir):
@@ -691,6 +736,9 @@ def buildMarkdown(exp, results, figure_notes, out_dir):
         "(all flights, goal reached or not). Jerk integral = ∫‖j‖² dt of the executed "
         "reference (SPEC 5), in m²/s⁵ (the paper prints m²/s³).", ""
     ]
+    if exp.failed:
+        lines[3:3] = [f"{len(exp.failed)} flight(s) failed for good and are left out of every "
+                      "table and statistic (see Failed flights)."]
     if len(exp.cells) == 1:
         lines += cellSections(exp.cells[0], results, 2, with_paper=True)
     else:
@@ -702,6 +750,8 @@ def buildMarkdown(exp, results, figure_notes, out_dir):
     if len(exp.couplings) > 1:
         lines += ["", "## Sensitivity to the pilot's trust coupling", ""]
         lines += sensitivityMarkdown(exp, results)
+    if exp.failed:
+        lines += ["", "## Failed flights", ""] + failedFlightsLines(exp)
     lines += ["", "## Figures", ""]
     lines += [f"- {note}" for note in figure_notes] or ["- none"]
     if exp.notes:
@@ -727,6 +777,11 @@ def main(argv=None):
         print(f"experiment_report: error: {e}", file=sys.stderr)
         return 2
     exp = Experiment(rows)
+    if not exp.by_key and exp.failed:
+        print(f"experiment_report: error: all {len(exp.failed)} flights in "
+              f"{os.path.join(args.out_dir, 'flights.csv')} failed (their `error` column says "
+              "why); nothing to report", file=sys.stderr)
+        return 2
     if not exp.by_key:
         print(f"experiment_report: error: no flights in {os.path.join(args.out_dir, 'flights.csv')}"
               " (the experiment produced no rows; nothing to report)", file=sys.stderr)
@@ -759,6 +814,11 @@ def main(argv=None):
             print("\n".join(comparisonTables(view)))
     print(f"experiment_report: wrote {table_path}, {csv_path}, {diag_path} and {len(figures)} "
           f"figures in {os.path.join(args.out_dir, 'figures')}")
+    skipped = sum(len(v.incompletePairs(f)) for v in exp.cells for f in v.forests)
+    if exp.failed or skipped:
+        print(f"experiment_report: note: {len(exp.failed)} failed flight(s) left out, "
+              f"{skipped} incomplete pair(s) skipped by the paired statistics (listed in "
+              f"{table_path})")
     warnings = [n for n in figure_notes
                 if "no timeline" in n or "skipped" in n or "stopped" in n]
     for note in warnings[:4]:

@@ -52,7 +52,14 @@ DIAGNOSTIC_COLUMNS = [
 ]
 OPTIONAL_FLIGHT_COLUMNS = IDENTITY_COLUMNS + DIAGNOSTIC_COLUMNS
 FLIGHT_COLUMNS = REQUIRED_FLIGHT_COLUMNS + OPTIONAL_FLIGHT_COLUMNS
+# After FLIGHT_COLUMNS when some flight failed for good: `error`, empty for a flight that flew,
+# else why it failed (the row then carries only the flight's identity: forest, method, pilot,
+# seed, style, coupling). The report lists failed flights and leaves them out of every
+# statistic.
+ERROR_COLUMN = "error"
 INT_COLUMNS = {"pilot", "seed", "reached_goal", "collisions", "num_inputs"}
+# The identity of a flight: present in every row, failed or not.
+KEY_COLUMNS = ["forest", "method", "pilot", "seed"]
 STRING_COLUMNS = {"forest", "method", "pilot_style"}
 # Value of an optional column that is absent or empty (others: NaN).
 COLUMN_DEFAULTS = {"pilot_style": "gap", "pilot_trust_coupling": 1.0}
@@ -165,7 +172,9 @@ def _toFloat(text):
 def loadFlights(path):
     """Rows of flights.csv as dicts with every FLIGHT_COLUMNS key (ints/floats converted).
 
-    Absent or empty optional columns read as COLUMN_DEFAULTS or NaN. Raises ReportInputError.
+    Absent or empty optional columns read as COLUMN_DEFAULTS or NaN. Every row also has
+    ERROR_COLUMN ("" when absent); a failed flight (non-empty error) has its empty metrics as
+    NaN, integer ones too. Raises ReportInputError.
     """
     if not os.path.isfile(path):
         raise ReportInputError(f"{path}: not found (run `trustfly experiment --out DIR` first)")
@@ -178,7 +187,8 @@ def loadFlights(path):
             raise ReportInputError(f"{path}: missing columns {', '.join(missing)}")
         rows = []
         for line_no, raw in enumerate(reader, start=2):
-            row = {}
+            row = {ERROR_COLUMN: (raw.get(ERROR_COLUMN) or "").strip()}
+            failed = row[ERROR_COLUMN] != ""
             try:
                 for col in FLIGHT_COLUMNS:
                     value = raw.get(col)
@@ -186,6 +196,8 @@ def loadFlights(path):
                         row[col] = COLUMN_DEFAULTS[col]
                     elif col in STRING_COLUMNS:
                         row[col] = (value or "").strip()
+                    elif failed and col not in KEY_COLUMNS and (value or "").strip() == "":
+                        row[col] = math.nan
                     elif col in INT_COLUMNS:
                         row[col] = int(round(_toFloat(value)))
                     else:

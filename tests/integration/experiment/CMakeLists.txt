@@ -1,0 +1,21 @@
+# `trustfly experiment` batch flights through the flight cache on the local pool and on Dask
+# LocalClusters bound to 127.0.0.1 (orchestration/flights; docs/cluster.md). Each test case
+# is its own CTest test; all of them together take about two minutes on a loaded 2-core machine.
+set(_python /usr/bin/python3)
+if(NOT EXISTS ${_python})
+  message(STATUS "tests/integration/experiment: ${_python} not found, tests not added")
+  return()
+endif()
+# case; TIMEOUT (s)
+set(_cases "BadOptionsTest\;30" "FailedFlightTest\;90" "ResumeTest\;120"
+           "ClusterMatchesLocalPoolTest\;240" "WorkerLossTest\;150")
+foreach(_entry ${_cases})
+  list(GET _entry 0 _case)
+  list(GET _entry 1 _timeout)
+  add_test(NAME integration.experiment_cluster.${_case}
+           COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_cluster.py
+                   ${PROJECT_BINARY_DIR} ${_case})
+  set_tests_properties(integration.experiment_cluster.${_case} PROPERTIES
+    LABELS integration TIMEOUT ${_timeout} RESOURCE_LOCK experiment_cpu
+    ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
+endforeach()
