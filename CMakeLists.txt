@@ -33,7 +33,7 @@ if(TRUSTFLY_BUILD_DDS)
   add_subdirectory(idl)
   add_subdirectory(common/dds)
 endif()
-set(TRUSTFLY_COMPONENTS "simulator;services/trust;services/perception;services/planner;services/operator;services/sim;services/mission"
+set(TRUSTFLY_COMPONENTS "simulator;services/trust;services/perception;services/planner;services/operator;services/sim;services/mission;services/bridge"
     CACHE STRING "Component folders to build (each added if it has a CMakeLists.txt)")
 foreach(component ${TRUSTFLY_COMPONENTS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${component}/CMakeLists.txt)

@@ -1,0 +1,13 @@
+# trustfly-bridge: the Foxglove WebSocket server (websocketpp over standalone Asio) on the DDS
+# side of trustfly: forwards the ROS-facing topics as raw CDR, accepts /cmd_vel from clients.
+find_package(websocketpp REQUIRED)  # 0.8.2; its version file accepts exact requests only
+add_library(trustfly_bridge_node STATIC bridge_node.cpp)
+target_include_directories(trustfly_bridge_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(trustfly_bridge_node
+  PUBLIC trustfly::dds trustfly::bridge_core
+  PRIVATE websocketpp::websocketpp trustfly::options)
+# websocketpp 0.8.2 on Debian with Debian's standalone Asio (libasio-dev), not Boost.Asio.
+target_compile_definitions(trustfly_bridge_node PRIVATE ASIO_STANDALONE _WEBSOCKETPP_CPP11_STL_)
+
+add_executable(trustfly-bridge main.cpp)
+target_link_libraries(trustfly-bridge PRIVATE trustfly_bridge_node trustfly::dds trustfly::options)
