@@ -5,6 +5,9 @@
 //   udp        serialised copy over UDPv4 on 127.0.0.1 (trustfly_bench_udp, bulk_copy_*)
 // at 20 Hz and at the highest rate the writer can sustain. The parent publishes; a child process
 // (this executable, --role sub) takes samples in place and reports latencies.
+// The physical reference comes first: the cross-process futex wake-up at 20 Hz gaps (a forked
+// child blocked in FUTEX_WAIT on a shared word; the parent stamps the time, bumps the word and
+// wakes it), the floor under any reader wake-up on this machine (futex_wake_p50_us / _p99_us).
 //   trustfly_bench_dataplane [--json PATH] [--quick]
 #include "trustfly/bench/report.hpp"
 #include "trustfly/dds/endpoint.hpp"
@@ -12,15 +15,22 @@
 #include "trustfly_bench_msgs/msg/Payload64KPubSubTypes.h"
 #include "trustfly_bench_msgs/msg/Payload8MPubSubTypes.h"
 
+#include <linux/futex.h>
 #include <spawn.h>
+#include <sys/mman.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <new>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -215,6 +225,75 @@ void measureSize(const SizeDef& size, bench::Report& report, bool quick) {
   }
 }
 
+// ---- cross-process futex wake-up ----------------------------------------------------------------
+constexpr int kMaxFutexSamples = 1000;
+struct FutexShared {
+  std::atomic<std::uint32_t> sequence{0};  // the futex word
+  std::atomic<std::int64_t> stamp_ns{0};   // monotonic time of the latest wake
+  std::int64_t latency_ns[kMaxFutexSamples];
+};
+static_assert(std::atomic<std::uint32_t>::is_always_lock_free, "the futex word must be lock-free");
+
+long futexCall(std::atomic<std::uint32_t>* word, int op, std::uint32_t value) {
+  // Not FUTEX_PRIVATE: the word is shared between two processes.
+  return syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(word), op, value, nullptr, nullptr, 0);
+}
+
+// Wake-up latencies [us] of a forked child blocked in FUTEX_WAIT, one wake every gap_s.
+std::vector<double> futexWakeUs(int count, double gap_s) {
+  count = std::min(count, kMaxFutexSamples);
+  void* memory = mmap(nullptr, sizeof(FutexShared), PROT_READ | PROT_WRITE,
+                      MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+  if (memory == MAP_FAILED) throw std::runtime_error("futex probe: mmap failed");
+  auto* shared = new (memory) FutexShared();
+  const pid_t child = fork();
+  if (child < 0) throw std::runtime_error("futex probe: fork failed");
+  if (child == 0) {
+    std::uint32_t seen = 0;
+    for (int i = 0; i < count; ++i) {
+      while (shared->sequence.load() == seen) futexCall(&shared->sequence, FUTEX_WAIT, seen);
+      const std::int64_t now = monotonicNs();
+      seen = shared->sequence.load();
+      shared->latency_ns[i] = now - shared->stamp_ns.load();
+    }
+    _exit(0);
+  }
+  for (int i = 0; i < count; ++i) {
+    std::this_thread::sleep_for(std::chrono::duration<double>(gap_s));
+    shared->stamp_ns.store(monotonicNs());
+    shared->sequence.fetch_add(1);
+    futexCall(&shared->sequence, FUTEX_WAKE, 1);
+  }
+  int status = 0;
+  waitpid(child, &status, 0);
+  std::vector<double> us;
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+    for (int i = 0; i < count; ++i) us.push_back(shared->latency_ns[i] * 1e-3);
+  }
+  shared->~FutexShared();
+  munmap(memory, sizeof(FutexShared));
+  if (us.empty()) throw std::runtime_error("futex probe: the child did not finish");
+  return us;
+}
+
+void measureFutexFloor(bench::Report& report, bool quick) {
+  const std::vector<double> us = futexWakeUs(quick ? 20 : 200, 0.05);
+  const double p50 = bench::median(us), p99 = bench::percentile(us, 99);
+  report.row({{"mode", "futex_wake"},
+              {"size", "-"},
+              {"rate", "20Hz"},
+              {"sent", std::to_string(us.size())},
+              {"delivered", "1.000"},
+              {"achieved Hz", "20.0"},
+              {"p50 us", bench::Report::fmt(p50, 0)},
+              {"p99 us", bench::Report::fmt(p99, 0)},
+              {"max us", bench::Report::fmt(bench::percentile(us, 100), 0)},
+              {"bad payload", "0"}});
+  report.metric("futex_wake_p50_us", p50);
+  report.metric("futex_wake_p99_us", p99);
+  std::fprintf(stderr, "  futex wake-up 20Hz: p50 %.0f us, p99 %.0f us\n", p50, p99);
+}
+
 const Mode* modeByName(const std::string& n) {
   for (const Mode& m : kModes) if (n == m.name) return &m;
   return nullptr;
@@ -251,6 +330,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     bench::Report report("dataplane");
+    measureFutexFloor(report, quick);  // before any DDS participant (and thread) exists: fork
     measureSize<trustfly_bench_msgs::msg::Payload64KPubSubType>({"64KiB", 40, 400}, report, quick);
     measureSize<trustfly_bench_msgs::msg::Payload2MPubSubType>({"2MiB", 40, 200}, report, quick);
     measureSize<trustfly_bench_msgs::msg::Payload8MPubSubType>({"8MiB", 40, 60}, report, quick);
