@@ -328,17 +328,17 @@ bool Planner::buildEscape(const StartState& start, const DistanceField& field, T
                      checker_);
   const auto& nodes = escape_tree_.nodes();
   order_.clear();
-  selection_cost_.assign(nodes.size(), -std::numeric_limits<double>::infinity());
+  escape_score_.assign(nodes.size(), -std::numeric_limits<double>::infinity());
   for (int n = 1; n < static_cast<int>(nodes.size()); ++n) {
     double d = 0.0;
     if (field.distance(nodes[static_cast<size_t>(n)].end_position_W, &d) && std::isfinite(d)) {
-      selection_cost_[static_cast<size_t>(n)] = d;
+      escape_score_[static_cast<size_t>(n)] = d;
       order_.push_back(n);
     }
   }
   // Most open end first; the first that passes the published check (finer than the tree's).
   std::stable_sort(order_.begin(), order_.end(), [&](int a, int b) {
-    return selection_cost_[static_cast<size_t>(a)] > selection_cost_[static_cast<size_t>(b)];
+    return escape_score_[static_cast<size_t>(a)] > escape_score_[static_cast<size_t>(b)];
   });
   constexpr int kMaxTries = 16;
   for (int i = 0; i < std::min(kMaxTries, static_cast<int>(order_.size())); ++i) {

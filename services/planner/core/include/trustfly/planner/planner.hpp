@@ -268,6 +268,7 @@ class Planner {
   std::vector<double> rows_current_;  // last Frechet row per node vs xi_L
   std::vector<double> row_scratch_;
   std::vector<double> selection_cost_;
+  std::vector<double> escape_score_;  // ESDF distance at each escape node's end (buildEscape)
   std::vector<double> distance_cost_;
   std::vector<int> order_;
   std::vector<int> chain_;
