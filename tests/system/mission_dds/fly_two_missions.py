@@ -18,7 +18,6 @@ Starts two `orchestration/trustfly fly --no-build --forest sparse` (trust-aware,
 
   fly_two_missions.py BUILD_DIR      exit 0 pass, 1 fail
 """
-import json
 import os
 import re
 import subprocess
@@ -29,41 +28,16 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(HERE)))
 sys.path.insert(0, os.path.join(ROOT, "orchestration"))
+sys.path.insert(0, os.path.join(ROOT, "tests", "tools"))
 sys.path.insert(0, HERE)
 from supervisor import domains  # noqa: E402
 import compare_flights  # noqa: E402
+from script_checks import Failed, check, read_json, wait_for  # noqa: E402
 
 TRUSTFLY = os.path.join(ROOT, "orchestration", "trustfly")
 PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
 FLIGHT = ["--forest", "sparse", "--method", "trust-aware", "--pilot", "synthetic:1", "--seed", "1"]
 FLIGHT_TIMEOUT_S = 480
-
-
-class Failed(Exception):
-    pass
-
-
-def check(cond, msg):
-    if not cond:
-        raise Failed(msg)
-
-
-def read_json(path):
-    try:
-        with open(path) as f:
-            return json.load(f)
-    except (OSError, ValueError):
-        return None
-
-
-def wait_for(fn, timeout_s, what):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        v = fn()
-        if v:
-            return v
-        time.sleep(0.1)
-    raise Failed(f"timed out after {timeout_s:.0f} s waiting for {what}")
 
 
 def refused(cmd, env, what, domain, holder_pid, holder_dir, other_domains):

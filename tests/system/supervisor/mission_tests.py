@@ -27,41 +27,16 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(HERE)))
 sys.path.insert(0, os.path.join(ROOT, "orchestration"))
+sys.path.insert(0, os.path.join(ROOT, "tests", "tools"))
 import yaml  # noqa: E402
 
 from supervisor import netemu  # noqa: E402
+from script_checks import Failed, check, read_json, wait_for  # noqa: E402
 
 TRUSTFLY = os.path.join(ROOT, "orchestration", "trustfly")
 LAUNCH = os.path.join(ROOT, "orchestration", "launch")
 PY = sys.executable
 SPARSE = ["--set", "forest=sparse"]
-
-
-class Failed(Exception):
-    pass
-
-
-def check(cond, msg):
-    if not cond:
-        raise Failed(msg)
-
-
-def read_json(path):
-    try:
-        with open(path) as f:
-            return json.load(f)
-    except (OSError, ValueError):
-        return None
-
-
-def wait_for(fn, timeout_s, what):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        v = fn()
-        if v:
-            return v
-        time.sleep(0.1)
-    raise Failed(f"timed out after {timeout_s:.0f} s waiting for {what}")
 
 
 class Run:
