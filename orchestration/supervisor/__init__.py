@@ -44,11 +44,11 @@ Exit codes of `up`:
   3        the emulated hosts cannot be made (not root, no `ip netns`, a command failed)
   4        the launch file's `timeout_s` (wall clock) passed
   5        another supervisor runs in this run dir
-  10 + i   service i (its position in `services`, counting from 0; the discovery server of
+  10 + i   critical service i (its position in `services`, counting from 0; the discovery server of
            `discovery: server` is 0 and shifts the others by one) failed for good: it crashed
            with its restart budget spent, exited with a code in its `no_restart_exit_codes`
            (default [2]: a config error is not retried), or could not be started
-  40 + i   service i did not become ready within `ready.timeout_s` (or exited with 0 first)
+  40 + i   critical service i did not become ready within `ready.timeout_s` (or exited with 0 first)
   130/143  stopped by SIGINT / SIGTERM (`down` sends SIGTERM)
 `status`: 0 the supervisor runs and every service is ready; 1 anything else; 2 no run dir /
 no supervisor.json. `down`: 0 nothing runs any more; 1 something could not be stopped; 2 no
@@ -84,6 +84,11 @@ Launch file (YAML; unknown keys, missing keys and bad types are errors naming th
       status_file: true          # false: no --status-file (readiness = `ready.log` / alive)
       mission_end: false         # true: its exit with 0 ends the run (exit 0)
       interactive: false         # true: keeps the terminal (stdin/stdout), log gets stderr
+      critical: true             # false: a service the mission does not need (the bridge, the
+                                 # recorder): restarted like any other, but when it fails for
+                                 # good or is not ready in time the run goes on without it
+      enabled: true              # false: left out of this run (e.g. `enabled: ${bridge}`);
+                                 # the others keep their positions for the exit codes
 Variables: ${run_dir}, ${root} (the repository), ${build} (TRUSTFLY_BUILD_DIR or build/),
 ${launch_dir} and every parameter; `$$` is a `$`. A value that is exactly `${x}` takes x's type;
 a list parameter standing alone in a list is spliced into it (zero or more arguments).

@@ -59,6 +59,7 @@ class Service:
     status_file: bool = True       # pass --status-file / --status-period-s
     mission_end: bool = False      # its exit with 0 ends the run successfully
     interactive: bool = False      # stdin/stdout stay on the terminal (keyboard pilot)
+    critical: bool = True          # False: failing for good (or never ready) ends only itself
 
     def argv(self):
         a = [self.executable] + list(self.args)
@@ -219,7 +220,7 @@ def type_name(v):
 TOP_KEYS = {"name", "description", "params", "domain_id", "hosts", "network", "status_period_s",
             "grace_s", "timeout_s", "restart", "services"}
 SERVICE_KEYS = {"name", "executable", "args", "config", "env", "host", "ready", "restart",
-                "status_file", "mission_end", "interactive"}
+                "status_file", "mission_end", "interactive", "enabled", "critical"}
 RESTART_KEYS = {"budget", "backoff_s", "backoff_max_s", "no_restart_exit_codes"}
 READY_KEYS = {"matched", "log", "timeout_s"}
 NETWORK_KEYS = {"discovery", "subnet", "server"}
@@ -440,6 +441,10 @@ def from_dict(raw, path, overrides=None, builtins=None):
             svc.mission_end = c.boolean(sdoc["mission_end"], f"{key}.mission_end")
         if "interactive" in sdoc:
             svc.interactive = c.boolean(sdoc["interactive"], f"{key}.interactive")
+        if "critical" in sdoc:
+            svc.critical = c.boolean(sdoc["critical"], f"{key}.critical")
+            if not svc.critical and svc.mission_end:
+                c.fail(f"{key}.critical", "the mission_end service is always critical")
         svc.ready = readiness(c, sdoc.get("ready"), f"{key}.ready", svc.status_file)
         svc.restart = restart_policy(c, sdoc["restart"], f"{key}.restart", base_restart) \
             if "restart" in sdoc else RestartPolicy(base_restart.budget, base_restart.backoff_s,
@@ -453,6 +458,8 @@ def from_dict(raw, path, overrides=None, builtins=None):
                 c.fail(f"{key}.host", f"'{svc.host}' is not one of hosts ({', '.join(hosts)})")
         elif "host" in sdoc:
             c.fail(f"{key}.host", "only with hosts (declare them at the top level)")
+        if "enabled" in sdoc and not c.boolean(sdoc["enabled"], f"{key}.enabled"):
+            continue  # left out; the others keep their positions (exit codes 10+i / 40+i)
         launch.services.append(svc)
     if sum(s.mission_end for s in launch.services) > 1:
         c.fail("services", "at most one service has mission_end: true")

@@ -331,21 +331,30 @@ class Supervisor:
         if code > 0 and code in svc.restart.no_restart_exit_codes:
             self.say(f"{svc.name} {how}: not restarted (exit {code} is in its "
                      f"no_restart_exit_codes); its log:\n{tail(run.log_path)}")
-            self.reason = f"{svc.name}: {how}, not restarted"
-            self.set_state(run, "failed")
-            return EXIT_SERVICE_FAILED + svc.index
+            return self.fail_service(run, f"{svc.name}: {how}, not restarted",
+                                     EXIT_SERVICE_FAILED)
         if run.restarts >= svc.restart.budget:
             self.say(f"{svc.name} {how}; restart budget ({svc.restart.budget}) spent; its log:\n"
                      f"{tail(run.log_path)}")
-            self.reason = f"{svc.name}: {how}, restart budget {svc.restart.budget} spent"
-            self.set_state(run, "failed")
-            return EXIT_SERVICE_FAILED + svc.index
+            return self.fail_service(
+                run, f"{svc.name}: {how}, restart budget {svc.restart.budget} spent",
+                EXIT_SERVICE_FAILED)
         delay = svc.restart.delay_s(run.restarts + 1)
         self.say(f"{svc.name} {how}; restart {run.restarts + 1} of {svc.restart.budget} "
                  f"in {delay:.2f} s")
         run.restart_at = time.monotonic() + delay
         self.set_state(run, "restarting")
         return None
+
+    def fail_service(self, run, reason, base_code):
+        """Marks the service failed for good. A critical one ends the run (base_code + its
+        index); without a non-critical one the mission goes on (None)."""
+        self.set_state(run, "failed")
+        if not run.svc.critical:
+            self.say(f"{reason}; not mission-critical: the mission goes on without it")
+            return None
+        self.reason = reason
+        return base_code + run.svc.index
 
     def poll_children(self):
         """Handles exits and due restarts of every started service; returns an exit code when
@@ -385,33 +394,40 @@ class Supervisor:
         err = self.start(run)
         if not err:
             return None
-        self.reason = f"{run.svc.name}: {err}"
-        self.say(self.reason)
-        self.set_state(run, "failed")
-        return EXIT_SERVICE_FAILED + run.svc.index
+        self.say(f"{run.svc.name}: {err}")
+        return self.fail_service(run, f"{run.svc.name}: {err}", EXIT_SERVICE_FAILED)
 
     def start_in_order(self):
         for run in self.runs:
             rc = self.start_or_fail(run)
             if rc is not None:
                 return rc
-            while run.state != "ready":
+            while run.state not in ("ready", "failed"):
                 rc = self.poll_children()
                 rc = self.check_outside() if rc is None else rc
                 if rc is not None:
                     return rc
                 if run.state == "starting" and time.monotonic() > run.ready_deadline:
-                    self.reason = (f"{run.svc.name} not ready after {run.svc.ready.timeout_s:g} s;"
-                                   f" waiting for {run.waiting_for}")
-                    self.say(f"{self.reason}; its log:\n{tail(run.log_path)}")
-                    self.set_state(run, "failed")
-                    return EXIT_SERVICE_NOT_READY + run.svc.index
+                    reason = (f"{run.svc.name} not ready after {run.svc.ready.timeout_s:g} s;"
+                              f" waiting for {run.waiting_for}")
+                    self.say(f"{reason}; its log:\n{tail(run.log_path)}")
+                    if not run.svc.critical:
+                        self.signal_run(run, signal.SIGKILL)
+                    rc = self.fail_service(run, reason, EXIT_SERVICE_NOT_READY)
+                    if rc is not None:
+                        return rc
+                    break
                 if run.state == "stopped":   # exited 0 before it was ready
-                    self.reason = f"{run.svc.name} exited before it was ready"
-                    self.say(f"{self.reason}; its log:\n{tail(run.log_path)}")
-                    return EXIT_SERVICE_NOT_READY + run.svc.index
+                    reason = f"{run.svc.name} exited before it was ready"
+                    self.say(f"{reason}; its log:\n{tail(run.log_path)}")
+                    rc = self.fail_service(run, reason, EXIT_SERVICE_NOT_READY)
+                    if rc is not None:
+                        return rc
+                    break
                 self.write_state(force=False)
                 time.sleep(POLL_S)
+            if run.state == "failed":
+                continue
             host = f" on {run.svc.host}" if run.svc.host else ""
             self.say(f"{run.svc.name} ready{host} (pid {run.pid}, "
                      f"{time.monotonic() - run.start_mono:.1f} s)")

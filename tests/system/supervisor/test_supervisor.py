@@ -287,6 +287,47 @@ class Runs(Tmp):
                          ("failed", 2, [1, 1, 1]))
         self.assertIn("restart budget (2) spent", self.out)
 
+    def test_non_critical_service_fails_alone(self):
+        # A crash loop, a config error and a never-ready service, none mission-critical: each
+        # is restarted while its budget lasts, then left failed; the mission still ends with 0.
+        rc = self.up({"status_period_s": 0.05, "services": [
+            fake("loop", "crash", critical=False, restart={"budget": 2, "backoff_s": 0.05},
+                 fake_args={"after-s": 0.1}),
+            fake("cfg", "config", critical=False),
+            fake("deafmatch", "unmatched", critical=False,
+                 ready={"matched": ["sub rt/x"], "timeout_s": 0.5}),
+            fake("last", "end", mission_end=True, fake_args={"after-s": 2.0})]})
+        self.assertEqual(rc, 0, self.out)
+        doc = self.sup()
+        self.assertEqual(doc["state"], "completed")
+        loop = doc["services"]["loop"]
+        self.assertEqual((loop["state"], loop["restarts"], loop["exit_codes"]),
+                         ("failed", 2, [1, 1, 1]), self.out)
+        self.assertEqual((doc["services"]["cfg"]["state"], doc["services"]["cfg"]["exit_codes"]),
+                         ("failed", [2]))
+        self.assertEqual(doc["services"]["deafmatch"]["state"], "failed")
+        self.assertEqual(doc["services"]["last"]["exit_codes"], [0])
+        self.assertEqual(self.out.count("not mission-critical: the mission goes on without it"),
+                         3, self.out)
+
+    def test_disabled_service_is_left_out_and_positions_kept(self):
+        doc = {"params": {"extra": False}, "services": [
+            fake("a", "ready"), fake("off", "crash", enabled="${extra}"),
+            fake("bad", "config")]}
+        launch = lf.load(self.write(doc), {}, {"run_dir": self.dir, "root": ROOT,
+                                              "build": self.dir})
+        self.assertEqual([(s.name, s.index) for s in launch.services], [("a", 0), ("bad", 2)])
+        rc = self.up(doc)
+        self.assertEqual(rc, runner.EXIT_SERVICE_FAILED + 2, self.out)   # "bad" keeps index 2
+        self.assertNotIn("off", self.sup()["services"])
+        launch = lf.load(self.write(doc), {"extra": True}, {"run_dir": self.dir, "root": ROOT,
+                                                          "build": self.dir})
+        self.assertEqual([s.name for s in launch.services], ["a", "off", "bad"])
+        self.assertLaunchError({"services": [fake("a", "end", mission_end=True, critical=False)]},
+                               "critical", "always critical")
+        self.assertLaunchError({"services": [fake("a", "ready", enabled="sometimes")]},
+                               "enabled", "true or false")
+
     def test_config_error_is_not_restarted(self):
         rc = self.up({"services": [fake("ok", "ready"), fake("bad", "config"),
                                    fake("never", "ready")]})
