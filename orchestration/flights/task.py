@@ -5,7 +5,9 @@ python3-distributed, the mission binary and the config root, not this source tre
 
 fly(spec) runs `BINARY --root ROOT --out TMP <flight flags>` in a temporary folder of the
 worker and returns what the flight wrote (every file of TMP, metrics.json among them) and its
-output. The driver stores and places the files (orchestration/flights/cache.py).
+output. The driver stores and places the files (orchestration/flights/cache.py). A spec with
+`root_files` ({relative path: bytes}: an effective configuration of `trustfly sweep`) flies
+with those files as its root, written into the temporary folder, so the worker needs no copy.
 """
 import hashlib
 import os
@@ -17,7 +19,7 @@ import time
 
 # sha256 of files by (path, size, mtime_ns): a worker hashes the binary once, not per flight.
 _digests = {}
-# Largest file a flight may return (timeline.csv of a 150 s flight is well under 2 MB).
+# Largest file a flight may return (timeline.csv of a 300 s flight is under 2 MB).
 MAX_FILE_BYTES = 64 * 1024 * 1024
 LOG_TAIL_LINES = 15
 
@@ -51,7 +53,8 @@ def sha256_file(path):
 
 
 def check_build(spec):
-    """None when this worker's binary and config files hash as spec says, else the reason."""
+    """None when this worker's binary and config files hash as spec says, else the reason.
+    Config files that travel with the spec (root_files) are checked in place of the worker's."""
     host = socket.gethostname()
     binary = spec["binary"]
     if not os.access(binary, os.X_OK):
@@ -60,7 +63,13 @@ def check_build(spec):
         if sha256_file(binary) != spec["binary_sha256"]:
             return (f"worker {host}: {binary} is not the driver's build "
                     f"(sha256 differs from {spec['binary_sha256'][:12]})")
+        root_files = spec.get("root_files")
         for rel, digest in spec["configs"].items():
+            if root_files is not None:
+                data = root_files.get(rel)
+                if data is None or hashlib.sha256(data).hexdigest() != digest:
+                    return f"worker {host}: the task's copy of {rel} does not match its digest"
+                continue
             path = os.path.join(spec["root"], rel)
             if sha256_file(path) != digest:
                 return f"worker {host}: {path} differs from the driver's"
@@ -112,7 +121,15 @@ def fly(spec, running=None):
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="trustfly-flight-") as tmp:
         out = os.path.join(tmp, "out")
-        cmd = [spec["binary"], "--root", spec["root"], "--out", out] + list(spec["args"])
+        root = spec["root"]
+        if spec.get("root_files") is not None:
+            root = os.path.join(tmp, "root")
+            for rel, data in spec["root_files"].items():
+                path = os.path.join(root, rel)
+                os.makedirs(os.path.dirname(path), exist_ok=True)
+                with open(path, "wb") as f:
+                    f.write(data)
+        cmd = [spec["binary"], "--root", root, "--out", out] + list(spec["args"])
         with open(os.path.join(tmp, "mission.log"), "w+b") as logf:
             proc = subprocess.Popen(cmd, stdout=logf, stderr=subprocess.STDOUT,
                                     stdin=subprocess.DEVNULL)

@@ -11,9 +11,11 @@ params:
   seed: 1
   speed: lockstep          # lockstep | realtime | N (x real time)
   lockstep_flag: [--lockstep]   # [] unless speed is lockstep
-  sim_timeout_s: 150       # mission timeout, sim seconds
-  wall_timeout_s: 3120     # the whole run, wall-clock seconds (fly: 20 x sim_timeout_s + 120)
+  sim_timeout_s: 300       # mission timeout, sim seconds
+  wall_timeout_s: 6120     # the whole run, wall-clock seconds (fly: 20 x sim_timeout_s + 120)
   report: ${run_dir}/report
+  bridge: false            # trustfly-bridge (Foxglove WebSocket) beside the mission
+  bridge_port: 8765        # its first port tried; the next free one up to +20 when taken
 timeout_s: ${wall_timeout_s}
 restart: {budget: 3, backoff_s: 0.5, backoff_max_s: 8}
 services:
@@ -35,6 +37,12 @@ services:
     args: [--root, "${root}", "${lockstep_flag}", --pilot, "${pilot}", --seed, "${seed}"]
     ready:
       matched: [pub rt/trustfly/operator_input]
+  - name: bridge           # not mission-critical: restarted when it crashes, the mission
+    enabled: ${bridge}     # flies on without it when it cannot run
+    critical: false
+    executable: ${build}/services/bridge/node/trustfly-bridge
+    args: [--port, "${bridge_port}"]
+    restart: {budget: 10, backoff_s: 0.5, backoff_max_s: 4}
   - name: sim
     executable: ${build}/services/sim/node/trustfly-sim
     # trust, planner and operator read VehicleState (perception reads clouds only)

@@ -19,8 +19,8 @@ params:
   seed: 1
   speed: lockstep          # lockstep | realtime | N (x real time)
   lockstep_flag: [--lockstep]   # [] unless speed is lockstep
-  sim_timeout_s: 150       # mission timeout, sim seconds
-  wall_timeout_s: 3120     # the whole run, wall-clock seconds (fly: 20 x sim_timeout_s + 120)
+  sim_timeout_s: 300       # mission timeout, sim seconds
+  wall_timeout_s: 6120     # the whole run, wall-clock seconds (fly: 20 x sim_timeout_s + 120)
   report: ${run_dir}/report
 timeout_s: ${wall_timeout_s}
 restart: {budget: 3, backoff_s: 0.5, backoff_max_s: 8}

@@ -188,7 +188,7 @@ class SimNode {
   mission::MetricsRecorder recorder_;
   simulator::DepthFrame frame_;
   int steps_per_state_{10};
-  double timeout_s_{150.0};
+  double timeout_s_{300.0};
 
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<trustfly_msgs::msg::ForestWorldPubSubType>> world_writer_;

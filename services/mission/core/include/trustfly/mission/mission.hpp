@@ -21,7 +21,7 @@ namespace trustfly::mission {
 struct LoopConfig {
   double state_period_s{0.01};   // vehicle state / clock tick (100 Hz)
   int cycle_every_states{5};     // sensor frame, ESDF, trust sample, pilot, planner: 20 Hz
-  double timeout_s{150.0};       // sim time after which an unfinished mission stops
+  double timeout_s{300.0};       // sim time after which an unfinished mission stops
   PlannerStageConfig planner_stage;
 };
 
