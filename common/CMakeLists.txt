@@ -11,3 +11,6 @@ add_library(trustfly::common ALIAS trustfly_common)
 target_include_directories(trustfly_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(trustfly_common PUBLIC Eigen3::Eigen yaml-cpp Threads::Threads
                                       PRIVATE trustfly::options)
+
+# MCAP recording files (trustfly::mcap)
+add_subdirectory(mcap)

@@ -8,20 +8,25 @@ foreach(kind unit integration system)
       # Tests of a component folder are built only when that component is (TRUSTFLY_COMPONENTS).
       set(_enabled FALSE)
       if(_name STREQUAL "common" OR _name STREQUAL "idl" OR _name STREQUAL "report" OR _name STREQUAL "ros2_msgs" OR
-         _name STREQUAL "supervisor")
+         _name STREQUAL "supervisor" OR _name STREQUAL "mcap")
         set(_enabled TRUE)
       elseif(_name STREQUAL "dds" OR _name STREQUAL "loopback" OR _name STREQUAL "cyclone_dds" OR
              _name STREQUAL "mission_dds" OR _name STREQUAL "security" OR _name STREQUAL "faults")
         set(_enabled ${TRUSTFLY_BUILD_DDS})
-      elseif(_name STREQUAL "bad_input")
-        # Starts every service executable: needs all of them.
+      elseif(_name STREQUAL "bad_input" OR _name STREQUAL "secure_mission" OR
+             _name STREQUAL "recording")
+        # Starts every service executable: needs all of them (a recording also the recorder).
         set(_enabled ${TRUSTFLY_BUILD_DDS})
-        foreach(_service sim perception trust planner operator)
+        set(_services sim perception trust planner operator)
+        if(_name STREQUAL "recording")
+          list(APPEND _services bridge)
+        endif()
+        foreach(_service ${_services})
           if(NOT "services/${_service}" IN_LIST TRUSTFLY_COMPONENTS)
             set(_enabled FALSE)
           endif()
         endforeach()
-      elseif(_name STREQUAL "experiment")
+      elseif(_name STREQUAL "experiment" OR _name STREQUAL "sweep")
         # `trustfly experiment` over the batch mission binary.
         if("services/mission" IN_LIST TRUSTFLY_COMPONENTS)
           set(_enabled TRUE)
