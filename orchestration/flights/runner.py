@@ -5,6 +5,10 @@
     with local_pool(jobs) / dask_cluster(spec, run) as pool:
         outcome = run.fly(flights, pool)  # {flight: metrics}, {flight: error}, counts
 
+A flight may fly on a config root of its own (ConfigRoot: the effective configuration
+`trustfly-mission --check-config --write-config` wrote); its files' digests then key the cache
+and their bytes travel with the task.
+
 Each flight is looked up in the cache (orchestration/flights/cache.py) first; the missing ones
 are flown, one task each (orchestration/flights/task.py), and every result is filed in the cache
 as it arrives, so an interrupted run loses only the flights in the air. A flight that fails for
@@ -17,6 +21,7 @@ bound to 127.0.0.1.
 """
 import concurrent.futures
 import contextlib
+import hashlib
 import json
 import os
 import re
@@ -58,6 +63,23 @@ def import_distributed():
                          f"which `orchestration/trustfly setup` installs); {sys.executable} "
                          f"cannot import it: {e}") from None
     return distributed
+
+
+class ConfigRoot:
+    """An effective config root: the files trustfly-mission reads, as written under `path`.
+    files: the relative paths (--check-config's list)."""
+
+    def __init__(self, path, files):
+        self.path = os.path.abspath(path)
+        self.files = {}
+        for rel in files:
+            full = os.path.join(self.path, rel)
+            try:
+                with open(full, "rb") as f:
+                    self.files[rel] = f.read()
+            except OSError as e:
+                raise SetupError(f"config file {full}: {e.strerror}") from None
+        self.configs = {rel: hashlib.sha256(data).hexdigest() for rel, data in self.files.items()}
 
 
 class Outcome:
@@ -127,44 +149,51 @@ class BatchRun:
             raise SetupError("trustfly-mission --check-config listed no config files")
         return files
 
-    def spec(self, name, args):
-        return {"binary": self.binary, "binary_sha256": self.binary_sha256, "root": self.root,
+    def spec(self, name, args, config_root=None):
+        spec = {"binary": self.binary, "binary_sha256": self.binary_sha256, "root": self.root,
                 "configs": self.configs, "args": list(args), "name": name}
+        if config_root is not None:
+            spec.update(root=config_root.path, configs=config_root.configs,
+                        root_files=config_root.files)
+        return spec
 
     def build_spec(self):
         return self.spec("(build check)", [])
 
     def fly(self, flights, pool, progress):
-        """flights: [(flight, name, identity {flag: text}, args, dest folder)]. Cached flights
-        are placed at once, the others flown on pool (a Pool below). progress(outcome, total)
-        is called after each result. Returns an Outcome; KeyboardInterrupt propagates after
+        """flights: [(flight, name, identity {flag: text}, args, dest folder[, ConfigRoot])]
+        (without a ConfigRoot: the run's root). Cached flights are placed at once, the others
+        flown on pool (a Pool below). progress(outcome, total) is called after each result. Returns an Outcome; KeyboardInterrupt propagates after
         the pool has stopped (what arrived is in the cache)."""
         outcome = Outcome()
         todo = []
-        for flight, name, identity, args, dest in flights:
-            key = flight_cache.flight_key(self.binary_sha256, self.configs, identity)
+        for flight, name, identity, args, dest, *rest in flights:
+            config_root = rest[0] if rest else None
+            configs = config_root.configs if config_root is not None else self.configs
+            key = flight_cache.flight_key(self.binary_sha256, configs, identity)
             metrics = self.cache.load(key)
             if metrics is not None:
                 self.cache.place(key, dest)
                 outcome.results[flight] = metrics
                 outcome.cached += 1
             else:
-                todo.append((flight, name, identity, args, dest, key))
+                todo.append((flight, name, identity, args, dest, key, config_root))
         progress(outcome, len(flights))
         futures = {}
         try:
-            for flight, name, identity, args, dest, key in todo:
-                futures[pool.submit(self.spec(name, args))] = (flight, name, identity, dest, key)
+            for flight, name, identity, args, dest, key, config_root in todo:
+                futures[pool.submit(self.spec(name, args, config_root))] = (
+                    flight, name, identity, dest, key, config_root)
             for fut in concurrent.futures.as_completed(futures):
-                flight, name, identity, dest, key = futures[fut]
-                self._collect(fut, flight, name, identity, dest, key, outcome)
+                flight, name, identity, dest, key, config_root = futures[fut]
+                self._collect(fut, flight, name, identity, dest, key, outcome, config_root)
                 progress(outcome, len(flights))
         except BaseException:
             pool.stop()
             raise
         return outcome
 
-    def _collect(self, fut, flight, name, identity, dest, key, outcome):
+    def _collect(self, fut, flight, name, identity, dest, key, outcome, config_root=None):
         try:
             res = fut.result()
         except Exception as e:  # crashed or lost its worker on every attempt
@@ -179,6 +208,8 @@ class BatchRun:
         info = {"identity": identity, "binary": self.binary, "binary_sha256": self.binary_sha256,
                 "configs": self.configs, "host": res["host"], "wall_s": round(res["wall_s"], 3),
                 "flown_at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+        if config_root is not None:
+            info.update(configs=config_root.configs, config_root=config_root.path)
         try:
             metrics = json.loads(res["files"]["metrics.json"])
         except ValueError as e:
