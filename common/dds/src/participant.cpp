@@ -1,5 +1,7 @@
 #include "trustfly/dds/participant.hpp"
 
+#include "trustfly/dds/security_check.hpp"
+
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -175,6 +177,7 @@ Participant::Participant(const ParticipantOptions& options) {
       options.security_dir.empty() ? env("TRUSTFLY_DDS_SECURITY_DIR") : options.security_dir;
   if (!security_dir.empty()) {
     const SecurityFiles files = securityFiles(security_dir, options.security_identity, options.name);
+    checkSecurityMaterial(files);  // expired, wrongly signed: DdsConfigError naming the file
     addSecurityProperties(qos, files);  // properties only: the profile's transports stay
     security_identity_ = files.identity;
     std::cerr << "trustfly: DDS Security on for '" << options.name << "': identity '"

@@ -1,8 +1,9 @@
 // DDS Security through the real participant factory (trustfly::dds::Participant), with the
 // material of orchestration/security/make_security.sh:
 //   (a) the operator identity's OperatorInput reaches a reader with the planner identity;
-//   (b) an unauthenticated publisher, (c) the intruder (other CA) and (d) the observer (right CA,
-//       no publish permission) get no sample through; an unauthenticated reader cannot listen in;
+//   (b) an unauthenticated publisher, (c) the intruder (other CA), (d) the observer (right CA,
+//       no publish permission) and (e) the trust service's identity (authenticated, granted other
+//       topics, not this one) get no sample through; an unauthenticated reader cannot listen in;
 //   and the control: the same exchange works with security off on both sides, so (b)-(d) can fail.
 // Also: the bulk zero-copy topics keep data sharing under the default governance (and lose it
 // under --strict), security leaves the loopback transports alone, bad set-ups name the file.
@@ -11,6 +12,7 @@
 #include "../dds/shm_address.hpp"
 #include "trustfly/dds/endpoint.hpp"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -19,8 +21,10 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -41,7 +45,9 @@ int runScript(const std::vector<std::string>& args) {
   return std::system((cmd + ">/dev/null").c_str());
 }
 
-pid_t spawn(const std::vector<std::string>& args, const EnvOverrides& overrides) {
+// `output`: a file for the child's stdout and stderr (Fast DDS logs to stdout); empty: inherited.
+pid_t spawn(const std::vector<std::string>& args, const EnvOverrides& overrides,
+            const std::string& output = "") {
   std::vector<std::string> env_strings;
   for (char** e = environ; *e != nullptr; ++e) {
     const std::string kv(*e);
@@ -56,8 +62,16 @@ pid_t spawn(const std::vector<std::string>& args, const EnvOverrides& overrides)
   std::vector<std::string> args_copy = args;
   for (auto& a : args_copy) argv.push_back(a.data());
   argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  if (!output.empty()) {
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, output.c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  }
   pid_t pid = 0;
-  EXPECT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), envp.data()), 0);
+  EXPECT_EQ(posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), envp.data()), 0);
+  posix_spawn_file_actions_destroy(&actions);
   return pid;
 }
 
@@ -103,19 +117,33 @@ class Security : public ::testing::Test {
   struct Exchange {
     uint64_t received = 0;
     int peer_exit = -1;
+    int32_t writers_matched_ever = 0;  // the reader's SubscriptionMatchedStatus.total_count
+    std::string peer_output;           // stdout + stderr of the publisher, when captured
   };
   // A reader on rt/trustfly/operator_input here; a publisher process that waits up to 8 s for a
   // match, then publishes for 3 s (the same chance for the refused cases as for the allowed).
+  // `capture`: keep the publisher's output in Exchange::peer_output instead of passing it on.
   static Exchange operatorInputExchange(const ParticipantOptions& reader_options,
-                                        const EnvOverrides& peer_env) {
+                                        const EnvOverrides& peer_env, bool capture = false) {
     Participant participant(reader_options);
     Reader<trustfly_msgs::msg::OperatorInputPubSubType> reader(participant,
                                                                topics::kOperatorInput);
-    const pid_t pid = spawn({TRUSTFLY_SECURITY_PEER, "--wait-match", "8", "--seconds", "3", "--period-ms", "20"}, peer_env);
+    const std::string output = capture ? root_ + "/peer_output.txt" : "";
+    const pid_t pid = spawn({TRUSTFLY_SECURITY_PEER, "--wait-match", "8", "--seconds", "3", "--period-ms", "20"}, peer_env, output);
     Exchange e;
     e.peer_exit = waitExit(pid);
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     e.received = reader.received();
+    eprosima::fastdds::dds::SubscriptionMatchedStatus matched;
+    if (reader.raw()->get_subscription_matched_status(matched) == ReturnCode_t::RETCODE_OK) {
+      e.writers_matched_ever = matched.total_count;
+    }
+    if (capture) {
+      std::ifstream in(output);
+      std::stringstream text;
+      text << in.rdbuf();
+      e.peer_output = text.str();
+    }
     return e;
   }
 
@@ -153,6 +181,26 @@ TEST_F(Security, ObserverWithoutPublishPermissionCannotCommand) {
   const Exchange e = operatorInputExchange(readerOptions(dir(), "planner"),
                                            peerEnv(dir(), "observer"));
   EXPECT_EQ(e.peer_exit, 3) << "local access control must refuse the observer's writer";
+  EXPECT_EQ(e.received, 0u);
+}
+
+// (e) An authenticated service writing a topic it holds no grant for: the trust identity (it
+// publishes rt/trustfly/trust_state) on the planner's input topic. Fast DDS 2.9 refuses the
+// writer locally: create_datawriter fails (check_create_datawriter: "topic not found in allow
+// rule"), so no writer is announced, the planner's reader never matches one and gets nothing.
+TEST_F(Security, TrustIdentityCannotPublishTheOperatorInput) {
+  const Exchange e = operatorInputExchange(readerOptions(dir(), "planner"),
+                                           peerEnv(dir(), "trust"), /*capture=*/true);
+  EXPECT_EQ(e.peer_exit, 3) << "local access control must refuse the writer:\n" << e.peer_output;
+  EXPECT_NE(e.peer_output.find("identity 'trust'"), std::string::npos) << e.peer_output;
+  EXPECT_NE(e.peer_output.find("rt/trustfly/operator_input topic not found in allow rule"),
+            std::string::npos)
+      << e.peer_output;
+  EXPECT_NE(e.peer_output.find("writer refused: cannot create writer on "
+                               "'rt/trustfly/operator_input'"),
+            std::string::npos)
+      << e.peer_output;
+  EXPECT_EQ(e.writers_matched_ever, 0) << "no writer may be announced to the planner";
   EXPECT_EQ(e.received, 0u);
 }
 
