@@ -16,6 +16,8 @@ params:
   report: ${run_dir}/report
   bridge: false            # trustfly-bridge (Foxglove WebSocket) beside the mission
   bridge_port: 8765        # its first port tried; the next free one up to +20 when taken
+  bridge_publish_flag: []  # [--no-client-publish]: clients cannot publish /cmd_vel
+  record: false            # trustfly-record: ${report}/mission.mcap (+ metadata.yaml, rosbag2)
 timeout_s: ${wall_timeout_s}
 restart: {budget: 3, backoff_s: 0.5, backoff_max_s: 8}
 services:
@@ -41,8 +43,14 @@ services:
     enabled: ${bridge}     # flies on without it when it cannot run
     critical: false
     executable: ${build}/services/bridge/node/trustfly-bridge
-    args: [--port, "${bridge_port}"]
+    args: [--port, "${bridge_port}", "${bridge_publish_flag}"]
     restart: {budget: 10, backoff_s: 0.5, backoff_max_s: 4}
+  - name: record           # not mission-critical either: a recording is not worth a flight
+    enabled: ${record}
+    critical: false
+    executable: ${build}/services/bridge/node/trustfly-record
+    args: [--out, "${report}"]
+    restart: false         # a restart would begin a new file over the first one
   - name: sim
     executable: ${build}/services/sim/node/trustfly-sim
     # trust, planner and operator read VehicleState (perception reads clouds only)

@@ -15,8 +15,10 @@
 #       permissions.p7s         this identity's permissions (one grant), S/MIME-signed
 #       permissions.xml         the same permissions, plain text
 #
-# Identities: the five services (sim, perception, trust, planner, operator), "teleop" (a ROS 2
-# pilot that may publish rt/cmd_vel only), and two test participants: "observer" (right CA, may
+# Identities: the five services (sim, perception, trust, planner, operator), "bridge" (the
+# Foxglove bridge: reads the ROS-facing topics; publishes rt/cmd_vel, which it does only when
+# started to let clients publish), "record" (the recorder: reads the ROS-facing topics, publishes
+# nothing), "teleop" (a ROS 2 pilot that may publish rt/cmd_vel only), and two test participants: "observer" (right CA, may
 # subscribe to everything, publish nothing) and "intruder" (signed by rogue_ca; its own documents
 # grant it everything, but no trustfly participant trusts its CA).
 #
@@ -157,6 +159,8 @@ declare -A GRANTS=(
   [trust]="rt/trustfly/trust_state rt/trustfly/trust;rt/trustfly/local_esdf rt/trustfly/vehicle_state rt/clock"
   [planner]="rt/trustfly/trajectory rt/trustfly/planner_status rt/trustfly/planned_path rt/trustfly/candidate_paths;rt/trustfly/vehicle_state rt/trustfly/operator_input rt/trustfly/trust_state rt/trustfly/local_esdf rt/clock"
   [operator]="rt/trustfly/operator_input;rt/trustfly/world rt/cmd_vel rt/trustfly/vehicle_state rt/clock"
+  [bridge]="rt/cmd_vel;rt/clock rt/tf rt/trustfly/odom rt/trustfly/trust rt/trustfly/planned_path rt/trustfly/candidate_paths rt/trustfly/forest rt/trustfly/occupancy rt/trustfly/cloud rt/trustfly/esdf_slice"
+  [record]=";rt/clock rt/tf rt/trustfly/odom rt/trustfly/trust rt/trustfly/planned_path rt/trustfly/candidate_paths rt/trustfly/forest rt/trustfly/occupancy rt/trustfly/cloud rt/trustfly/esdf_slice"
   [teleop]="rt/cmd_vel;rt/clock"
   [observer]=";*"
   [intruder]="*;*"
@@ -209,7 +213,7 @@ make_ca "$OUT/rogue_ca" "rogue CA"
 write_governance >"$OUT/governance.xml"
 sign_doc "$OUT/governance.xml" "$OUT/governance.p7s" "$OUT/ca"
 sign_doc "$OUT/governance.xml" "$OUT/rogue_ca/governance.p7s" "$OUT/rogue_ca"
-for name in sim perception trust planner operator teleop observer intruder; do
+for name in sim perception trust planner operator bridge record teleop observer intruder; do
   ca=$OUT/ca
   gov=$OUT/governance.p7s
   if [[ $name == intruder ]]; then ca=$OUT/rogue_ca; gov=$OUT/rogue_ca/governance.p7s; fi

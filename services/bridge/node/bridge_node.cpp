@@ -1,14 +1,11 @@
 #include "bridge_node.hpp"
 
-#include "raw_type.hpp"
+#include "raw_reader.hpp"
+#include "ros_sources.hpp"
 #include "trustfly/bridge/cdr_messages.hpp"
 #include "trustfly/bridge/ros2_schemas.hpp"
 #include "trustfly/dds/endpoint.hpp"
 #include "trustfly/dds/topics.hpp"
-
-#include <fastdds/dds/subscriber/DataReader.hpp>
-#include <fastdds/dds/subscriber/DataReaderListener.hpp>
-#include <fastdds/dds/subscriber/SampleInfo.hpp>
 
 #include <websocketpp/config/asio_no_tls.hpp>
 #include <websocketpp/server.hpp>
@@ -35,47 +32,6 @@ std::uint64_t wallClockNs() {
                                         std::chrono::system_clock::now().time_since_epoch())
                                         .count());
 }
-
-// One DDS topic read as raw payloads; the listener hands each sample's bytes over.
-class RawReader : public fdds::DataReaderListener {
- public:
-  using Callback = std::function<void(const std::vector<std::uint8_t>&)>;
-
-  RawReader(dds::Participant& participant, const std::string& dds_topic,
-            const std::string& dds_type, std::uint32_t max_size, const std::string& profile,
-            Callback on_sample)
-      : on_sample_(std::move(on_sample)) {
-    fdds::Topic* topic = participant.topic(dds_topic, new RawType(dds_type, max_size));
-    fdds::DataReaderQos qos = participant.readerQos(profile);
-    // Payloads of unbounded types (clouds, marker arrays) grow past the preallocated size.
-    qos.endpoint().history_memory_policy =
-        eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
-    subscriber_ = participant.subscriber();
-    reader_ = subscriber_->create_datareader(topic, qos, this, fdds::StatusMask::data_available());
-    if (reader_ == nullptr) {
-      throw dds::DdsError("cannot create raw reader on '" + dds_topic + "' (" + profile + ")");
-    }
-  }
-  ~RawReader() override {
-    reader_->set_listener(nullptr);
-    subscriber_->delete_datareader(reader_);
-  }
-  RawReader(const RawReader&) = delete;
-  RawReader& operator=(const RawReader&) = delete;
-
-  void on_data_available(fdds::DataReader* reader) override {
-    fdds::SampleInfo info;
-    while (reader->take_next_sample(&scratch_, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) on_sample_(scratch_.bytes);
-    }
-  }
-
- private:
-  Callback on_sample_;
-  RawSample scratch_;
-  fdds::Subscriber* subscriber_{nullptr};
-  fdds::DataReader* reader_{nullptr};
-};
 
 }  // namespace
 
@@ -110,18 +66,12 @@ struct BridgeNode::Impl {
   mutable std::mutex failure_mutex;
   std::string failure;
 
-  template <typename PubSubT>
-  void addSource(const dds::TopicSpec<PubSubT>& spec) {
-    PubSubT type;
-    const std::string dds_type = type.getName();
-    const auto ros_type = rosTypeFromDdsName(dds_type);
-    const auto schema = ros_type ? ros2MsgSchema(*ros_type) : std::nullopt;
-    if (!schema) {
-      throw std::logic_error("trustfly-bridge: no ros2msg schema for " + dds_type);
-    }
+  void addSource(const RosSource& source) {
     const auto id = static_cast<std::uint32_t>(channels.size() + 1);
-    channels.push_back(Channel{id, spec.ros_name, "cdr", *ros_type, "ros2msg", *schema});
-    sources.push_back(Source{spec.ros_name, spec.ddsName(), dds_type, spec.intent, type.m_typeSize});
+    channels.push_back(
+        Channel{id, source.ros_name, "cdr", source.ros_type, "ros2msg", source.schema});
+    sources.push_back(Source{source.ros_name, source.dds_name, source.dds_type, source.intent,
+                             source.max_size});
   }
 
   void setFailure(const std::string& what) {
@@ -188,6 +138,7 @@ struct BridgeNode::Impl {
   }
 
   void onClientPublish(const ClientPublish& p) {
+    if (!cmd_vel) return;  // never: the core refuses every advertisement without publishing
     geometry_msgs::msg::Twist twist;
     twist.linear().x(p.twist.linear_x);
     twist.linear().y(p.twist.linear_y);
@@ -283,20 +234,12 @@ BridgeNode::BridgeNode(const BridgeNodeOptions& options) : impl_(std::make_uniqu
   m.options = options;
   namespace t = dds::topics;
   // Every ROS-facing topic of the registry with a standard ROS 2 type (README "Topics").
-  m.addSource(t::kClock);
-  m.addSource(t::kTf);
-  m.addSource(t::kOdom);
-  m.addSource(t::kTrust);
-  m.addSource(t::kPlannedPath);
-  m.addSource(t::kCandidatePaths);
-  m.addSource(t::kForestMarkers);
-  m.addSource(t::kOccupancy);
-  m.addSource(t::kCloud);
-  m.addSource(t::kEsdfSlice);
+  for (const RosSource& source : rosFacingSources()) m.addSource(source);
 
   BridgeConfig config;
   config.session_id = std::to_string(wallClockNs());
   config.queue = options.queue;
+  if (!options.client_publish) config.publishable.clear();
   m.core = std::make_unique<BridgeCore>(config, m.channels);
 
   m.setUpServer();
@@ -305,8 +248,10 @@ BridgeNode::BridgeNode(const BridgeNodeOptions& options) : impl_(std::make_uniqu
   dds::ParticipantOptions po = dds::ParticipantOptions::named("trustfly-bridge");
   po.domain_id = options.domain_id;
   m.participant = std::make_unique<dds::Participant>(po);
-  m.cmd_vel = std::make_unique<dds::Writer<geometry_msgs::msg::TwistPubSubType>>(*m.participant,
-                                                                                t::kCmdVel);
+  if (options.client_publish) {
+    m.cmd_vel = std::make_unique<dds::Writer<geometry_msgs::msg::TwistPubSubType>>(
+        *m.participant, t::kCmdVel);
+  }
   for (std::size_t i = 0; i < m.sources.size(); ++i) {
     const Impl::Source& s = m.sources[i];
     m.readers.push_back(std::make_unique<RawReader>(

@@ -28,6 +28,9 @@ struct BridgeNodeOptions {
   std::optional<int> domain_id;      // else ROS_DOMAIN_ID, else 0
   OutgoingQueueConfig queue;
   std::size_t socket_buffer_bytes{1u << 20};  // per client, before frames stay in the queue
+  // false: no clientPublish capability, every client advertisement refused, no /cmd_vel writer
+  // (a secured mission's bridge unless publishing is asked for).
+  bool client_publish{true};
 };
 
 class BridgeNode {

@@ -1,7 +1,7 @@
 // trustfly-bridge: the Foxglove WebSocket server (foxglove.websocket.v1) for trustfly's
 // ROS-facing topics (services/bridge/README.md).
 //   trustfly-bridge [--address IP] [--port N] [--domain D] [--queue-frames N] [--queue-mib M]
-//                   [--status-file PATH] [--status-period-s S]
+//                   [--no-client-publish] [--status-file PATH] [--status-period-s S]
 // Prints "trustfly-bridge: listening on ws://IP:PORT" once the socket is bound (the first free
 // port of PORT .. PORT + 20), then "trustfly-bridge: ready".
 // Exit codes (trustfly/common/service.hpp): 0 clean stop (SIGINT/SIGTERM), 1 runtime failure
@@ -41,6 +41,10 @@ int main(int argc, char** argv) {
                 options.queue.max_bytes =
                     static_cast<std::size_t>(service::parseInteger(v, 1, 4096)) << 20;
               });
+  flags.flag("--no-client-publish",
+             "refuse client publishing: no clientPublish capability, no /cmd_vel writer "
+             "(default: clients may publish /cmd_vel)",
+             [&] { options.client_publish = false; });
   if (const auto rc = flags.parse(argc, argv)) return *rc;
 
   service::installSignalHandlers();
