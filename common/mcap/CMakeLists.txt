@@ -1,11 +1,13 @@
 # trustfly::mcap: MCAP file writer (chunks compressed with zstd or lz4, message indexes,
-# summary) and rosbag2's metadata.yaml. No DDS; libzstd and liblz4 from Debian via pkg-config.
+# summary), reader (summary or scan, messages in log-time order) and rosbag2's metadata.yaml.
+# No DDS; libzstd and liblz4 from Debian via pkg-config.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 add_library(trustfly_mcap
   src/crc32.cpp
   src/writer.cpp
+  src/reader.cpp
   src/bag_metadata.cpp
 )
 add_library(trustfly::mcap ALIAS trustfly_mcap)
@@ -21,3 +23,11 @@ trustfly_add_gtest(NAME test_mcap_writer
   LIBS trustfly::mcap PkgConfig::ZSTD PkgConfig::LZ4 PkgConfig::ZLIB_PC yaml-cpp
   LABELS unit
   TIMEOUT 60)
+
+# The reader against the Writer's files, cut and corrupted ones and hand-built ones (the test
+# parser walks the files to find what to cut or corrupt).
+trustfly_add_gtest(NAME test_mcap_reader
+  SOURCES test/test_reader.cpp
+  LIBS trustfly::mcap PkgConfig::ZSTD PkgConfig::LZ4 PkgConfig::ZLIB_PC
+  LABELS unit
+  TIMEOUT 120)

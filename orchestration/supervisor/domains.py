@@ -38,7 +38,7 @@ import time
 MAX_DOMAIN = 232   # Fast DDS's default port mapping: 7400 + 250 * domain + offsets < 65536
 # Domains `allocate` picks from, in order. Left out: 0 (everyone's default, the DDS tests'),
 # 1-29 (small ids people give their own robots), and the fixed domains of the test suite:
-# 60-64 (security), 92 (bad_input), 93 (bridge), 110-114 (faults), 120-125 (supervisor missions,
+# 60-64 (security), 92 (bad_input), 93 (bridge), 94 (replay), 110-114 (faults), 120-125 (supervisor missions,
 # bench loop), 150-229 (Cyclone interop, 150 + pid % 80).
 AUTO_DOMAINS = tuple(range(30, 60)) + tuple(range(126, 150))
 SERVICE_EXECUTABLES = ("trustfly-sim", "trustfly-perception", "trustfly-trust",

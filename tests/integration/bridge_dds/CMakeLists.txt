@@ -6,7 +6,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 trustfly_add_gtest(NAME test_bridge_dds
   SOURCES test_bridge_node.cpp
   LIBS trustfly::dds trustfly::bridge_core websocketpp::websocketpp
-  LABELS integration
+  LABELS integration tsan
   TIMEOUT 120
   DDS)
 add_dependencies(test_bridge_dds trustfly-bridge)
@@ -40,3 +40,14 @@ if(TRUSTFLY_NODE_EXE AND TRUSTFLY_NPM_EXE)
     LABELS integration TIMEOUT 120 RESOURCE_LOCK dds FIXTURES_REQUIRED bridge_npm
     SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endif()
+
+# trustfly-play against the generated types: a recording made with the MCAP Writer played on its
+# own domain (94, loopback only), received in order with its stamps; cut files, --loop, bad input.
+trustfly_add_gtest(NAME test_play_dds
+  SOURCES test_play.cpp
+  LIBS trustfly::dds trustfly::mcap trustfly::bridge_core
+  LABELS integration
+  TIMEOUT 60
+  DDS)
+add_dependencies(test_play_dds trustfly-play)
+target_compile_definitions(test_play_dds PRIVATE TRUSTFLY_PLAY_EXE="$<TARGET_FILE:trustfly-play>")
