@@ -6,7 +6,7 @@ name: mission
 params:
   forest: dense            # sparse | medium | dense
   method: trust-aware      # trust-aware | trust-unaware
-  pilot: synthetic:1       # the operator's --pilot: synthetic:N, keyboard or ros2
+  pilot: synthetic:1       # the operator's --pilot: synthetic:N, keyboard or ros2 (fly --pilot web: ros2)
   pilot_number: 1          # recorded in metrics.json (N of synthetic:N; 0 for keyboard / ros2)
   seed: 1
   speed: lockstep          # lockstep | realtime | N (x real time)
@@ -17,6 +17,7 @@ params:
   bridge: false            # trustfly-bridge (Foxglove WebSocket) beside the mission
   bridge_port: 8765        # its first port tried; the next free one up to +20 when taken
   bridge_publish_flag: []  # [--no-client-publish]: clients cannot publish /cmd_vel
+  bridge_station_flags: [] # [--station-info, FILE]: the pilot station's /station.json
   record: false            # trustfly-record: ${report}/mission.mcap (+ metadata.yaml, rosbag2)
 timeout_s: ${wall_timeout_s}
 restart: {budget: 3, backoff_s: 0.5, backoff_max_s: 8}
@@ -43,7 +44,7 @@ services:
     enabled: ${bridge}     # flies on without it when it cannot run
     critical: false
     executable: ${build}/services/bridge/node/trustfly-bridge
-    args: [--port, "${bridge_port}", "${bridge_publish_flag}"]
+    args: [--port, "${bridge_port}", "${bridge_publish_flag}", "${bridge_station_flags}"]
     restart: {budget: 10, backoff_s: 0.5, backoff_max_s: 4}
   - name: record           # not mission-critical either: a recording is not worth a flight
     enabled: ${record}
