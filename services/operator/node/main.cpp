@@ -1,21 +1,27 @@
 // trustfly-operator: publishes the pilot's stick command as OperatorInput at every cycle tick.
-//   trustfly-operator --pilot synthetic:N|keyboard|ros2 [--seed S] [--config PATH] [--root REPO]
-//                     [--lockstep] [--trace PATH] [--world-timeout SECONDS] [--help]
-//                     [--status-file PATH]
+//   trustfly-operator --pilot synthetic:N|keyboard|ros2|joystick [--seed S] [--config PATH]
+//                     [--joystick-config PATH] [--root REPO] [--lockstep] [--trace PATH]
+//                     [--world-timeout SECONDS] [--help] [--status-file PATH]
 // Exit codes (trustfly/common/service.hpp): 0 on a clean stop (SIGINT/SIGTERM, or q in keyboard
-// mode), 1 on a runtime failure, 2 on bad flags or config.
+// mode), 1 on a runtime failure (also: SDL cannot start in joystick mode), 2 on bad flags or
+// config.
 #include "operator_node.hpp"
 
 #include "trustfly/common/config.hpp"
 #include "trustfly/common/service.hpp"
 #include "trustfly/dds/service_main.hpp"
 #include "trustfly/dds/participant.hpp"
+#include "trustfly/operator/joystick_config.hpp"
+#include "trustfly/operator/joystick_input.hpp"
 #include "trustfly/operator/raw_terminal.hpp"
 
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <cstdio>
 #include <cstdlib>
@@ -32,6 +38,8 @@ bool parsePilot(const std::string& v, trustfly::op::OperatorNodeOptions* o) {
     o->kind = PilotKind::kKeyboard;
   } else if (v == "ros2") {
     o->kind = PilotKind::kRos2;
+  } else if (v == "joystick") {
+    o->kind = PilotKind::kJoystick;
   } else if (v.rfind("synthetic:", 0) == 0) {
     o->kind = PilotKind::kSynthetic;
     const std::string n = v.substr(10);
@@ -43,23 +51,56 @@ bool parsePilot(const std::string& v, trustfly::op::OperatorNodeOptions* o) {
   return true;
 }
 
+// --pilot joystick: polls the controller at 100 Hz on this thread (SDL's events are pumped on
+// the thread that started its subsystem) and hands each state to the node, which publishes it.
+void runJoystick(trustfly::op::JoystickInput& joystick, trustfly::op::OperatorNode& node,
+                 const std::atomic<bool>& stop) {
+  std::uint64_t connects = 0, disconnects = 0;
+  bool first = true;
+  while (!stop.load() && !node.failed()) {
+    joystick.poll();
+    const trustfly::op::JoystickStatus& s = joystick.status();
+    if (s.disconnects != disconnects) {
+      disconnects = s.disconnects;
+      std::fprintf(stderr, "trustfly-operator: joystick: controller removed: stick centred\n");
+    }
+    if (s.connects != connects) {
+      connects = s.connects;
+      std::fprintf(stderr, "trustfly-operator: joystick: opened '%s'\n",
+                   joystick.controllerName().c_str());
+    }
+    if (first && !s.connected) {
+      std::fprintf(stderr,
+                   "trustfly-operator: joystick: no game controller: stick centred until one is "
+                   "plugged in\n");
+    }
+    first = false;
+    node.onJoystick(s);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace trustfly;
   op::OperatorNodeOptions options;
   std::string config_path = TRUSTFLY_OPERATOR_CONFIG;
+  std::string joystick_config_path = TRUSTFLY_JOYSTICK_CONFIG;
   std::string root = TRUSTFLY_SOURCE_ROOT;
   bool have_pilot = false;
   service::Flags flags("trustfly-operator",
-                       "--pilot synthetic:N|keyboard|ros2 [--seed S] [--config PATH] "
-                       "[--root REPO] [--lockstep] [--trace PATH] [--world-timeout SECONDS]");
+                       "--pilot synthetic:N|keyboard|ros2|joystick [--seed S] [--config PATH] "
+                       "[--joystick-config PATH] [--root REPO] [--lockstep] [--trace PATH] "
+                       "[--world-timeout SECONDS]");
   flags.value("--pilot", "P",
-              "synthetic:N (services/operator/config/pilots.yaml), keyboard (this terminal) "
-              "or ros2 (geometry_msgs/Twist on /cmd_vel)",
+              "synthetic:N (services/operator/config/pilots.yaml), keyboard (this terminal), "
+              "ros2 (geometry_msgs/Twist on /cmd_vel) or joystick (a game controller on this "
+              "machine)",
               [&](const std::string& v) {
                 if (!parsePilot(v, &options)) {
-                  throw std::invalid_argument("'" + v + "' is not synthetic:N, keyboard or ros2");
+                  throw std::invalid_argument("'" + v +
+                                              "' is not synthetic:N, keyboard, ros2 or joystick");
                 }
                 have_pilot = true;
               });
@@ -71,6 +112,10 @@ int main(int argc, char** argv) {
   flags.value("--config", "PATH",
               std::string("operator config (default ") + TRUSTFLY_OPERATOR_CONFIG + ")",
               [&](const std::string& v) { config_path = v; });
+  flags.value("--joystick-config", "PATH",
+              std::string("joystick: axis map, buttons, scales (default ") +
+                  TRUSTFLY_JOYSTICK_CONFIG + ")",
+              [&](const std::string& v) { joystick_config_path = v; });
   flags.value("--root", "REPO", "repository root for the mission configs",
               [&](const std::string& v) { root = v; });
   flags.flag("--lockstep", "act on every cycle tick in order (docs/loop.md)",
@@ -96,6 +141,7 @@ int main(int argc, char** argv) {
 
   mission::MissionConfigs mission;
   op::OperatorConfig config;
+  op::JoystickConfig joystick_config;
   try {
     mission = mission::loadMissionConfigs(root);
     // The loader treats an absent section as "all defaults"; a node given the wrong file must
@@ -105,6 +151,9 @@ int main(int argc, char** argv) {
       throw ConfigError(config_path + ": operator: required section is missing");
     }
     config = op::loadOperatorConfigFile(config_path);
+    if (options.kind == op::PilotKind::kJoystick) {
+      joystick_config = op::loadJoystickConfigFile(joystick_config_path);
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "trustfly-operator: config error: %s\n", e.what());
     return 2;
@@ -121,10 +170,22 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "trustfly-operator: %s\n", e.what());
       return 2;
     }
+    std::unique_ptr<op::JoystickInput> joystick;
+    if (options.kind == op::PilotKind::kJoystick) {
+      // SDL starts before "ready": a service that cannot read a controller is not ready.
+      joystick = std::make_unique<op::JoystickInput>(joystick_config, config.human.limits,
+                                                     config.human.dead_band);
+      std::fprintf(stderr,
+                   "trustfly-operator: joystick: hold %s to fly, %s for turbo (%s)\n",
+                   joystick_config.deadman_button.c_str(), joystick_config.turbo_button.c_str(),
+                   joystick_config_path.c_str());
+    }
     service::NodeHooks hooks;
     hooks.run = [&](const std::atomic<bool>& stop) {
       node->start();
-      if (options.kind == op::PilotKind::kKeyboard) {
+      if (options.kind == op::PilotKind::kJoystick) {
+        runJoystick(*joystick, *node, stop);
+      } else if (options.kind == op::PilotKind::kKeyboard) {
         // The raw-terminal loop runs here; the node thread publishes at the cycle ticks.
         op::RawTerminal terminal(STDIN_FILENO);
         std::fprintf(stderr, "%s", op::keyboardLegend(config.keyboard).c_str());

@@ -23,8 +23,26 @@ const char* kindName(PilotKind kind) {
       return "keyboard";
     case PilotKind::kRos2:
       return "ros2";
+    case PilotKind::kJoystick:
+      return "joystick";
   }
   return "?";
+}
+
+// OperatorInput.source. The message has no joystick constant (its readers refuse unknown
+// sources), so the joystick goes out as the keyboard: the other human device at this machine.
+std::uint8_t wireSource(InputSource source) {
+  namespace C = trustfly_msgs::msg::OperatorInput_Constants;
+  switch (source) {
+    case InputSource::kSynthetic:
+      return C::SOURCE_SYNTHETIC;
+    case InputSource::kKeyboard:
+    case InputSource::kJoystick:
+      return C::SOURCE_KEYBOARD;
+    case InputSource::kRos2CmdVel:
+      return C::SOURCE_ROS2;
+  }
+  return C::SOURCE_SYNTHETIC;
 }
 
 }  // namespace
@@ -398,6 +416,13 @@ void OperatorNode::cycle(const VehicleStateSample& state) {
       updateTwistCounters();
       break;
     }
+    case PilotKind::kJoystick: {
+      std::lock_guard<std::mutex> k(key_mutex_);
+      last_cycle_input_ =
+          publish(state, joystick_.command, joystick_.input_count, InputSource::kJoystick,
+                  !joystick_.connected || !joystick_.deadman_held);
+      break;
+    }
   }
 }
 
@@ -417,7 +442,7 @@ trustfly_msgs::msg::OperatorInput OperatorNode::publish(const VehicleStateSample
   trustfly_msgs::msg::OperatorInput msg;
   msg.stamp(dds::timeToMsg(state.time_s));
   msg.sequence_number(state.sequence);
-  msg.source(static_cast<std::uint8_t>(source));
+  msg.source(wireSource(source));
   // Every source sanitises before this point; a non-finite command would be a core bug, and
   // even then the wire only ever carries the centred stick.
   const StickCommand safe = command.isFinite() ? command : centredStick();
@@ -462,6 +487,25 @@ void OperatorNode::onKey(Key key) {
   }
 }
 
+void OperatorNode::onJoystick(const JoystickStatus& status) {
+  std::lock_guard<std::mutex> k(key_mutex_);
+  const bool centring = joystick_.command != centredStick() && status.command == centredStick();
+  joystick_ = status;
+  {
+    std::lock_guard<std::mutex> c(counters_mutex_);
+    counters_.joystick_connects = status.connects;
+    counters_.joystick_disconnects = status.disconnects;
+    counters_.deadman_releases = status.deadman_releases;
+    counters_.joystick_clamped = status.clamped;
+    counters_.joystick_connected = status.connected;
+  }
+  if (centring && last_state_) {
+    // Letting go must stop the vehicle now, not at the next cycle tick: published at once, with
+    // the newest state's sequence and stamp (as a keyboard change).
+    publish(*last_state_, joystick_.command, joystick_.input_count, InputSource::kJoystick, true);
+  }
+}
+
 OperatorCounters OperatorNode::counters() const {
   std::lock_guard<std::mutex> c(counters_mutex_);
   OperatorCounters out = counters_;
@@ -495,6 +539,11 @@ std::string OperatorNode::summary() const {
     case PilotKind::kRos2:
       s << " twists=" << c.twists << " rejected=" << c.twists_rejected
         << " clamped=" << c.twists_clamped << " silence_timeouts=" << c.silence_timeouts;
+      break;
+    case PilotKind::kJoystick:
+      s << " connected=" << (c.joystick_connected ? 1 : 0) << " connects=" << c.joystick_connects
+        << " disconnects=" << c.joystick_disconnects << " deadman_releases=" << c.deadman_releases
+        << " clamped=" << c.joystick_clamped;
       break;
   }
   return s.str();

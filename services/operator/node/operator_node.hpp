@@ -6,6 +6,8 @@
 //              ForestWorld. The pilot's own trust stays in this process (optional --trace CSV).
 //   keyboard:  KeyboardTeleop fed by the owner (main's raw-terminal loop) through onKey().
 //   ros2:      /cmd_vel (geometry_msgs/Twist) through CmdVelInput; silence judged on wall time.
+//   joystick:  JoystickInput (SDL2 game controller) polled by the owner (main's loop), handed over
+//              through onJoystick(); the node never touches SDL.
 // DDS callbacks only push into the node's queue; the work runs on the node's own thread.
 // Malformed or non-finite inputs are dropped and counted, never propagated.
 // Restarts (docs/loop.md "Restarts in lockstep"): the VehicleState of the cycle tick last acted
@@ -16,6 +18,7 @@
 #include "trustfly/mission/mission.hpp"
 #include "trustfly/operator/cmd_vel_input.hpp"
 #include "trustfly/operator/input_counter.hpp"
+#include "trustfly/operator/joystick_input.hpp"
 #include "trustfly/operator/keyboard_teleop.hpp"
 #include "trustfly/operator/operator_config.hpp"
 #include "trustfly/operator/synthetic_pilot.hpp"
@@ -34,7 +37,7 @@
 
 namespace trustfly::op {
 
-enum class PilotKind { kSynthetic, kKeyboard, kRos2 };
+enum class PilotKind { kSynthetic, kKeyboard, kRos2, kJoystick };
 
 struct OperatorNodeOptions {
   PilotKind kind{PilotKind::kSynthetic};
@@ -65,6 +68,10 @@ struct OperatorCounters {
   std::uint64_t pilot_dropped{0};     // observations the synthetic pilot rejected
   std::uint64_t twists{0}, twists_rejected{0}, twists_clamped{0}, silence_timeouts{0};
   std::uint64_t keys{0};
+  // Joystick: the source's own counters (JoystickStatus) at its last poll.
+  std::uint64_t joystick_connects{0}, joystick_disconnects{0}, deadman_releases{0};
+  std::uint64_t joystick_clamped{0};
+  bool joystick_connected{false};
   std::uint64_t inputs{0};  // input_count of the last published sample
 };
 
@@ -95,6 +102,12 @@ class OperatorNode {
   // held command changed and a VehicleState was already seen.
   void onKey(Key key);
   bool quitRequested() const { return quit_.load(); }
+
+  // Joystick mode: the source's state after one of its polls (any thread, one at a time). It is
+  // published at every cycle tick (stick_centred = no controller or deadman not held), and at
+  // once when the command falls to the centred stick (deadman released, controller unplugged,
+  // sticks back inside the dead zone) and a VehicleState was already seen.
+  void onJoystick(const JoystickStatus& status);
 
   OperatorCounters counters() const;
   std::string summary() const;
@@ -138,10 +151,11 @@ class OperatorNode {
   std::atomic<std::uint64_t> world_samples_used_{0};
   std::chrono::steady_clock::time_point t0_;
 
-  // Keyboard state (main thread + node thread).
+  // Keyboard and joystick state (main thread + node thread).
   mutable std::mutex key_mutex_;
   KeyboardTeleop teleop_;
   InputCounter key_counter_;
+  JoystickStatus joystick_;
   std::optional<VehicleStateSample> last_state_;  // for key-change publishes
   std::atomic<bool> quit_{false};
 

@@ -278,7 +278,7 @@ TEST(OperatorDds, BadFlagsAndKeyboardWithoutTerminalExitTwo) {
   EXPECT_EQ(no_tty.finish(false), 2);
   Child bad_pilot({"--pilot", "synthetic:99"});
   EXPECT_EQ(bad_pilot.finish(false), 2);
-  Child bad_source({"--pilot", "joystick"});
+  Child bad_source({"--pilot", "gamepad"});
   EXPECT_EQ(bad_source.finish(false), 2);
 }
 

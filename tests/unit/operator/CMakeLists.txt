@@ -14,3 +14,12 @@ trustfly_add_gtest(NAME test_operator_pilot
   LABELS unit TIMEOUT 60)
 target_compile_definitions(test_operator_pilot PRIVATE
   TRUSTFLY_PILOTS_YAML="${PROJECT_SOURCE_DIR}/services/operator/config/pilots.yaml")
+
+# The joystick pilot, driven by SDL's virtual joystick in the test process (no device, no display).
+find_package(SDL2 REQUIRED)
+trustfly_add_gtest(NAME test_operator_joystick
+  SOURCES test_joystick_input.cpp
+  LIBS trustfly::operator_joystick SDL2::SDL2
+  LABELS unit TIMEOUT 60)
+target_compile_definitions(test_operator_joystick PRIVATE
+  TRUSTFLY_JOYSTICK_YAML="${PROJECT_SOURCE_DIR}/services/operator/config/joystick.yaml")

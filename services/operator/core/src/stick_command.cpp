@@ -38,6 +38,8 @@ const char* toString(InputSource source) {
       return "keyboard";
     case InputSource::kRos2CmdVel:
       return "ros2";
+    case InputSource::kJoystick:
+      return "joystick";
   }
   return "unknown";
 }

@@ -43,8 +43,15 @@ enum class SanitizeResult { kAccepted, kClamped, kRejectedNonFinite };
 SanitizeResult sanitizeCommand(const StickCommand& raw, const CommandLimits& limits,
                                StickCommand* out);
 
-// Where an operator input came from (carried in OperatorInput.source).
-enum class InputSource : std::uint8_t { kSynthetic = 0, kKeyboard = 1, kRos2CmdVel = 2 };
+// Where an operator input came from (carried in OperatorInput.source; kJoystick has no
+// OperatorInput constant yet and goes on the wire as kKeyboard, another human device at this
+// machine: trustfly-operator's publish() says so).
+enum class InputSource : std::uint8_t {
+  kSynthetic = 0,
+  kKeyboard = 1,
+  kRos2CmdVel = 2,
+  kJoystick = 3,
+};
 const char* toString(InputSource source);
 
 // "v_x=+1.50 m/s  w=-0.25 rad/s  v_z=+0.00 m/s": one fixed-width line for logs and the demo.
