@@ -14,11 +14,12 @@ foreach(kind unit integration system)
              _name STREQUAL "mission_dds" OR _name STREQUAL "security" OR _name STREQUAL "faults")
         set(_enabled ${TRUSTFLY_BUILD_DDS})
       elseif(_name STREQUAL "bad_input" OR _name STREQUAL "secure_mission" OR
-             _name STREQUAL "recording")
-        # Starts every service executable: needs all of them (a recording also the recorder).
+             _name STREQUAL "recording" OR _name STREQUAL "pilot_station")
+        # Starts every service executable: needs all of them (a recording also the recorder,
+        # the pilot station the bridge that serves it).
         set(_enabled ${TRUSTFLY_BUILD_DDS})
         set(_services sim perception trust planner operator)
-        if(_name STREQUAL "recording")
+        if(_name STREQUAL "recording" OR _name STREQUAL "pilot_station")
           list(APPEND _services bridge)
         endif()
         foreach(_service ${_services})

@@ -8,6 +8,7 @@ add_library(trustfly_bridge_core
   src/bridge_core.cpp
   src/ros2_schemas.cpp
   src/cdr_messages.cpp
+  src/station_files.cpp
 )
 add_library(trustfly::bridge_core ALIAS trustfly_bridge_core)
 target_include_directories(trustfly_bridge_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -17,6 +18,7 @@ target_link_libraries(trustfly_bridge_core PUBLIC nlohmann_json::nlohmann_json
 trustfly_add_gtest(NAME test_bridge_core
   SOURCES test/test_protocol.cpp test/test_bridge_core.cpp test/test_outgoing_queue.cpp
           test/test_ros2_schemas.cpp test/test_cdr_messages.cpp
+          test/test_station_files.cpp
   LIBS trustfly::bridge_core nlohmann_json::nlohmann_json
   LABELS unit
   TIMEOUT 60)

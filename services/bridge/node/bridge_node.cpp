@@ -4,6 +4,7 @@
 #include "ros_sources.hpp"
 #include "trustfly/bridge/cdr_messages.hpp"
 #include "trustfly/bridge/ros2_schemas.hpp"
+#include "trustfly/bridge/station_files.hpp"
 #include "trustfly/dds/endpoint.hpp"
 #include "trustfly/dds/topics.hpp"
 
@@ -14,8 +15,10 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -26,6 +29,16 @@ namespace fdds = eprosima::fastdds::dds;
 using WsServer = websocketpp::server<websocketpp::config::asio>;
 
 namespace {
+
+// The whole file, or nullopt when it cannot be read.
+std::optional<std::string> readFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream out;
+  out << in.rdbuf();
+  if (in.bad()) return std::nullopt;
+  return out.str();
+}
 
 std::uint64_t wallClockNs() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -62,7 +75,7 @@ struct BridgeNode::Impl {
   std::atomic<bool> have_clock{false};
   std::atomic<std::size_t> client_count{0};
   std::atomic<std::uint64_t> frames_sent{0}, handshakes_refused{0}, cmd_vel_written{0},
-      cmd_vel_write_failed{0}, clock_malformed{0};
+      cmd_vel_write_failed{0}, clock_malformed{0}, http_requests{0}, http_not_found{0};
   mutable std::mutex failure_mutex;
   std::string failure;
 
@@ -153,6 +166,46 @@ struct BridgeNode::Impl {
     }
   }
 
+  // A plain HTTP request (no WebSocket upgrade), on the socket thread: the station's files for
+  // GET, 404 for every other target, 405 for other methods.
+  void serveHttp(websocketpp::connection_hdl hdl) {
+    websocketpp::lib::error_code ec;
+    WsServer::connection_ptr con = server.get_con_from_hdl(hdl, ec);
+    if (ec) return;
+    http_requests.fetch_add(1);
+    con->append_header("Cache-Control", "no-cache");
+    con->append_header("X-Content-Type-Options", "nosniff");
+    if (con->get_request().get_method() != "GET") {
+      con->set_status(websocketpp::http::status_code::method_not_allowed);
+      con->append_header("Allow", "GET");
+      con->set_body("trustfly-bridge: GET only\n");
+      return;
+    }
+    const std::string target = con->get_resource();
+    std::optional<std::string> body;
+    std::string type;
+    if (!options.station_info.empty() &&
+        target.substr(0, target.find_first_of("?#")) == "/station.json") {
+      body = readFile(options.station_info);
+      type = "application/json";
+    } else if (!options.station_dir.empty()) {
+      if (const auto file = resolveStationFile(options.station_dir, target)) {
+        body = readFile(file->path.string());
+        type = file->content_type;
+      }
+    }
+    if (!body) {
+      http_not_found.fetch_add(1);
+      con->set_status(websocketpp::http::status_code::not_found);
+      con->append_header("Content-Type", "text/plain; charset=utf-8");
+      con->set_body("not found\n");
+      return;
+    }
+    con->set_status(websocketpp::http::status_code::ok);
+    con->append_header("Content-Type", type);
+    con->set_body(std::move(*body));
+  }
+
   void setUpServer() {
     server.clear_access_channels(websocketpp::log::alevel::all);
     server.clear_error_channels(websocketpp::log::elevel::all);
@@ -175,6 +228,7 @@ struct BridgeNode::Impl {
       con->select_subprotocol(kSubprotocol, ec);
       return !ec;
     });
+    server.set_http_handler([this](websocketpp::connection_hdl hdl) { serveHttp(hdl); });
     server.set_open_handler([this](websocketpp::connection_hdl hdl) {
       const ClientId id = core->connect();
       clients[hdl] = id;
@@ -240,6 +294,9 @@ BridgeNode::BridgeNode(const BridgeNodeOptions& options) : impl_(std::make_uniqu
   config.session_id = std::to_string(wallClockNs());
   config.queue = options.queue;
   if (!options.client_publish) config.publishable.clear();
+  for (std::size_t i = 0; i < m.sources.size(); ++i) {
+    if (m.sources[i].intent == "latched") config.latched_channels.push_back(m.channels[i].id);
+  }
   m.core = std::make_unique<BridgeCore>(config, m.channels);
 
   m.setUpServer();
@@ -317,7 +374,10 @@ std::string BridgeNode::summary() const {
          " cmd_vel_written=" + std::to_string(m.cmd_vel_written.load()) +
          " cmd_vel_write_failed=" + std::to_string(m.cmd_vel_write_failed.load()) +
          " clock_malformed=" + std::to_string(m.clock_malformed.load()) +
-         " handshakes_refused=" + std::to_string(m.handshakes_refused.load());
+         " handshakes_refused=" + std::to_string(m.handshakes_refused.load()) +
+         " http_requests=" + std::to_string(m.http_requests.load()) +
+         " http_not_found=" + std::to_string(m.http_not_found.load()) +
+         " station=" + (m.options.station_dir.empty() ? "0" : "1");
 }
 
 dds::Participant& BridgeNode::participant() { return *impl_->participant; }
@@ -330,6 +390,11 @@ int BridgeNode::port() const { return impl_->port; }
 
 std::string BridgeNode::url() const {
   return "ws://" + impl_->options.address + ":" + std::to_string(impl_->port);
+}
+
+std::string BridgeNode::stationUrl() const {
+  if (impl_->options.station_dir.empty()) return "";
+  return "http://" + impl_->options.address + ":" + std::to_string(impl_->port) + "/";
 }
 
 }  // namespace trustfly::bridge

@@ -5,7 +5,9 @@
 //     schemaEncoding "ros2msg"); each sample's serialized payload is forwarded untouched;
 //   - Time frames from /clock; Message Data timestamps are the latest /clock time, or the wall
 //     clock (ns since the epoch) until the first /clock sample arrives;
-//   - clientPublish on /cmd_vel ("cdr" or "json"), written to DDS as geometry_msgs/Twist.
+//   - clientPublish on /cmd_vel ("cdr" or "json"), written to DDS as geometry_msgs/Twist;
+//   - plain HTTP GET on the same port: the pilot station's files (station_files.hpp), 404 for
+//     anything else; the WebSocket upgrade is unchanged.
 // Threads: DDS listener threads decode nothing but /clock and queue frames (BridgeCore); one
 // socket thread runs the WebSocket server and moves queued frames to each client while that
 // client's socket buffer stays below a bound, so a slow client only loses its own oldest data.
@@ -31,6 +33,10 @@ struct BridgeNodeOptions {
   // false: no clientPublish capability, every client advertisement refused, no /cmd_vel writer
   // (a secured mission's bridge unless publishing is asked for).
   bool client_publish{true};
+  // The pilot station (services/bridge/station) served over HTTP: the bundled folder (empty: no
+  // page, every GET is 404) and a JSON file served as /station.json (empty: 404).
+  std::string station_dir;
+  std::string station_info;
 };
 
 class BridgeNode {
@@ -52,6 +58,7 @@ class BridgeNode {
   double simTimeS() const;  // the latest /clock time in s, < 0 before the first one
   int port() const;  // the port bound
   std::string url() const;
+  std::string stationUrl() const;  // "http://IP:PORT/", empty without a station folder
 
  private:
   struct Impl;

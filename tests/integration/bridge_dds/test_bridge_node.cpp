@@ -3,7 +3,9 @@
 // client (a websocketpp client speaking foxglove.websocket.v1): it checks serverInfo, the
 // advertisement with its ros2msg schema, Message Data frames whose CDR payload decodes to the
 // values published, Time frames from /clock, clientPublish on /cmd_vel in CDR and JSON reaching
-// DDS, and that garbage and unknown ids get error statuses while the bridge keeps serving.
+// DDS, that garbage and unknown ids get error statuses while the bridge keeps serving, that a
+// late client still gets the latched forest, and that plain HTTP GETs on the same port get the
+// pilot station's files and nothing outside their folder.
 #include "child_process.hpp"
 #include "trustfly/bridge/cdr_messages.hpp"
 #include "trustfly/bridge/protocol.hpp"
@@ -27,6 +29,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <deque>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <mutex>
@@ -534,6 +537,137 @@ TEST_F(BridgeSlowClientTest, AStalledClientLosesItsOldestFramesAndNeitherDdsNorO
   EXPECT_GT(counter("frames_dropped"), 0u);
   EXPECT_EQ(counter("clients"), 2u);
   sync(fast);  // the bridge still answers
+  EXPECT_EQ(child_->terminate(), 0) << child_->out();
+}
+
+
+// One HTTP request on a fresh connection to 127.0.0.1:port; the response up to the bridge's
+// close (or 10 s).
+std::string httpRequest(int port, const std::string& request) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return "";
+  timeval tv{10, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::string response;
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0 &&
+      ::send(fd, request.data(), request.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(request.size())) {
+    char buf[4096];
+    ssize_t n;
+    while ((n = ::recv(fd, buf, sizeof(buf), 0)) > 0) response.append(buf, static_cast<std::size_t>(n));
+  }
+  close(fd);
+  return response;
+}
+
+std::string httpGet(int port, const std::string& target) {
+  return httpRequest(port, "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+}
+
+// The pilot station's page served over HTTP on the WebSocket port (--station-dir,
+// --station-info): a folder with the page, the bundle and a mapping, and a secret beside it.
+class BridgeStationTest : public BridgeNodeTest {
+ protected:
+  BridgeStationTest() {
+    base_ = ::testing::TempDir() + "bridge_station_" + std::to_string(getpid());
+    std::filesystem::remove_all(base_);
+    std::filesystem::create_directories(base_ + "/station");
+    write(base_ + "/station/index.html", kPage);
+    write(base_ + "/station/station.js", "window.loaded = true;\n");
+    write(base_ + "/station/mapping.json", "{\"send_rate_hz\": 20}\n");
+    write(base_ + "/secret.json", "{\"secret\": 42}\n");
+    write(base_ + "/info.json", "{\"method\": \"trust-aware\"}\n");
+    extra_args_ = {"--station-dir", base_ + "/station", "--station-info", base_ + "/info.json"};
+  }
+  ~BridgeStationTest() override { std::filesystem::remove_all(base_); }
+  static void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+  int port() const { return std::stoi(url_.substr(url_.rfind(':') + 1)); }
+
+  static constexpr const char* kPage = "<!doctype html><title>station</title>\n";
+  std::string base_;
+};
+
+TEST_F(BridgeStationTest, GetOfThePageReturnsItAndATraversalAttemptIsNotFound) {
+  EXPECT_NE(child_->out().find("pilot station on http://127.0.0.1:" + std::to_string(port()) + "/"),
+            std::string::npos)
+      << child_->out();
+  // GET / is the page, with its content type
+  const std::string page = httpGet(port(), "/");
+  EXPECT_EQ(page.rfind("HTTP/1.1 200", 0), 0u) << page;
+  EXPECT_NE(page.find("Content-Type: text/html; charset=utf-8\r\n"), std::string::npos) << page;
+  EXPECT_EQ(page.substr(page.find("\r\n\r\n") + 4), kPage);
+  // the bundle, the mapping and the mission's station.json likewise
+  const std::string bundle = httpGet(port(), "/station.js?v=1");
+  EXPECT_EQ(bundle.rfind("HTTP/1.1 200", 0), 0u) << bundle;
+  EXPECT_NE(bundle.find("Content-Type: text/javascript; charset=utf-8\r\n"), std::string::npos);
+  EXPECT_NE(httpGet(port(), "/mapping.json").find("Content-Type: application/json\r\n"), std::string::npos);
+  const std::string info = httpGet(port(), "/station.json");
+  EXPECT_NE(info.find("\r\n\r\n{\"method\": \"trust-aware\"}\n"), std::string::npos) << info;
+
+  // WHEN a client tries to leave the folder, or asks for what is not there
+  for (const char* target : {"/../secret.json", "/station/../../secret.json", "/%2e%2e/secret.json",
+                             "/..%2Fsecret.json", "/.%2e/secret.json", "/missing.html", "/station"}) {
+    const std::string r = httpGet(port(), target);
+    // THEN 404, and nothing of the secret
+    EXPECT_EQ(r.rfind("HTTP/1.1 404", 0), 0u) << target << ": " << r;
+    EXPECT_EQ(r.find("42"), std::string::npos) << target;
+  }
+  // other methods are refused
+  const std::string post = httpRequest(
+      port(), "POST / HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(post.rfind("HTTP/1.1 405", 0), 0u) << post;
+
+  // and the WebSocket upgrade on the same port is unchanged
+  FoxgloveClient client;
+  ASSERT_TRUE(client.connect(url_, 10.0));
+  EXPECT_TRUE(client.takeOp("serverInfo", 10.0));
+  const auto deadline = SteadyClock::now() + std::chrono::seconds(5);
+  while (counter("http_not_found") < 7 && SteadyClock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(counter("http_not_found"), 7u);
+  EXPECT_EQ(counter("http_requests"), 12u);
+  EXPECT_EQ(counter("station"), 1u);
+  EXPECT_EQ(child_->terminate(), 0) << child_->out();
+}
+
+TEST_F(BridgeNodeTest, AClientConnectingAfterTheForestWasPublishedStillGetsIt) {
+  // GIVEN the latched forest markers written (and received by the bridge) before any client
+  dds::Writer<visualization_msgs::msg::MarkerArrayPubSubType> writer(*participant_,
+                                                                     dds::topics::kForestMarkers);
+  ASSERT_TRUE(writer.waitForMatched(1, 20.0));
+  visualization_msgs::msg::MarkerArray markers;
+  markers.markers().resize(3);
+  for (std::size_t i = 0; i < 3; ++i) markers.markers()[i].id(static_cast<std::int32_t>(i + 1));
+  ASSERT_TRUE(writer.write(markers));
+  ASSERT_TRUE(writer.waitForAcknowledgments(10.0));
+  // WHEN a client connects and subscribes to /trustfly/forest
+  FoxgloveClient client;
+  ASSERT_TRUE(client.connect(url_, 10.0));
+  const auto adv = client.takeOp("advertise", 10.0);
+  ASSERT_TRUE(adv);
+  const std::uint32_t forest = channelId(*adv, "/trustfly/forest");
+  client.sendText(json({{"op", "subscribe"}, {"subscriptions", {{{"id", 4}, {"channelId", forest}}}}}).dump());
+  // THEN it gets the markers written before it came
+  const auto frame = client.take(
+      [](const FoxgloveClient::Message& m) {
+        const auto d = m.binary ? decodeMessageData(m.bytes) : std::nullopt;
+        return d && d->subscription_id == 4;
+      },
+      10.0);
+  ASSERT_TRUE(frame);
+  const auto data = decodeMessageData(frame->bytes);
+  visualization_msgs::msg::MarkerArrayPubSubType type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(data->payload.size()));
+  std::memcpy(payload.data, data->payload.data(), data->payload.size());
+  payload.length = static_cast<std::uint32_t>(data->payload.size());
+  visualization_msgs::msg::MarkerArray got;
+  ASSERT_TRUE(type.deserialize(&payload, &got));
+  ASSERT_EQ(got.markers().size(), 3u);
+  EXPECT_EQ(got.markers()[2].id(), 3);
   EXPECT_EQ(child_->terminate(), 0) << child_->out();
 }
 

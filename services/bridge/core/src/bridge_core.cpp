@@ -15,7 +15,9 @@ std::uint64_t BridgeCounters::badInputTotal() const {
 }
 
 BridgeCore::BridgeCore(BridgeConfig config, std::vector<Channel> channels)
-    : config_(std::move(config)), channels_(std::move(channels)) {}
+    : config_(std::move(config)), channels_(std::move(channels)) {
+  for (std::uint32_t id : config_.latched_channels) latched_[id];
+}
 
 ClientId BridgeCore::connect() {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -105,6 +107,14 @@ void BridgeCore::handle(Client& client, const SubscribeOp& op) {
     }
     client.subscription_channel[s.id] = s.channel_id;
     client.channel_subscription[s.channel_id] = s.id;
+    const auto latched = latched_.find(s.channel_id);
+    if (latched != latched_.end() && latched->second.present) {
+      const LatchedSample& last = latched->second;
+      counters_.frames_dropped += client.queue.push(OutgoingFrame{
+          true, true,
+          encodeMessageData(s.id, last.timestamp_ns, last.payload.data(), last.payload.size())});
+      ++counters_.frames_queued;
+    }
   }
 }
 
@@ -207,6 +217,11 @@ std::size_t BridgeCore::publish(std::uint32_t channel_id, std::uint64_t timestam
                                 const std::uint8_t* payload, std::size_t size) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++counters_.messages_in;
+  if (const auto latched = latched_.find(channel_id); latched != latched_.end()) {
+    latched->second.timestamp_ns = timestamp_ns;
+    latched->second.payload.assign(payload, payload + size);
+    latched->second.present = true;
+  }
   std::size_t n = 0;
   for (auto& [id, client] : clients_) {
     const auto sub = client.channel_subscription.find(channel_id);

@@ -85,6 +85,27 @@ TEST(BridgeCore, SubscribedClientsGetMessageDataWithTheirOwnSubscriptionId) {
   EXPECT_EQ(core.counters().badInputTotal(), 0u);
 }
 
+TEST(BridgeCore, ALateSubscriberGetsTheLatestSampleOfALatchedChannelOnly) {
+  BridgeConfig config;
+  config.latched_channels = {2};
+  BridgeCore core(config, twoChannels());
+  const unsigned char first[] = {0x00, 0x01, 0x00, 0x00, 0x01};
+  const unsigned char second[] = {0x00, 0x01, 0x00, 0x00, 0x02};
+  core.publish(1, 100, first, sizeof(first));
+  core.publish(2, 100, first, sizeof(first));
+  core.publish(2, 200, second, sizeof(second));  // no client yet: only the latest is kept
+  const ClientId c = core.connect();
+  drain(core, c);
+  core.onText(c, R"({"op":"subscribe","subscriptions":[{"id":5,"channelId":1},{"id":6,"channelId":2}]})");
+  const auto frames = drain(core, c);
+  ASSERT_EQ(frames.size(), 1u);  // the latched channel's sample, nothing of the volatile one
+  const auto d = decodeMessageData(frames[0].bytes);
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->subscription_id, 6u);
+  EXPECT_EQ(d->timestamp_ns, 200u);
+  EXPECT_EQ(d->payload, std::string(reinterpret_cast<const char*>(second), sizeof(second)));
+}
+
 TEST(BridgeCore, TimeFramesGoToEveryClient) {
   BridgeCore core(BridgeConfig{}, twoChannels());
   const ClientId a = core.connect();

@@ -40,6 +40,9 @@ struct BridgeConfig {
   OutgoingQueueConfig queue;
   std::size_t max_client_channels{64};      // per client
   std::size_t max_subscriptions{256};       // per client
+  // Channels whose DDS topic is latched (transient local): their latest sample is kept and
+  // queued to every client that subscribes later, as a late DDS reader would get it.
+  std::vector<std::uint32_t> latched_channels;
 };
 
 using ClientId = std::uint64_t;
@@ -77,7 +80,8 @@ class BridgeCore {
   std::optional<ClientPublish> onBinary(ClientId client, std::string_view frame);
 
   // One sample of a channel (its serialized bytes, e.g. CDR with the encapsulation header):
-  // queues a Message Data frame for every client subscribed to it. Returns how many.
+  // queues a Message Data frame for every client subscribed to it (and keeps it when the
+  // channel is latched). Returns how many.
   std::size_t publish(std::uint32_t channel_id, std::uint64_t timestamp_ns,
                       const std::uint8_t* payload, std::size_t size);
   // Queues a Time frame for every client (when the time capability is on).
@@ -112,9 +116,16 @@ class BridgeCore {
   void handle(Client& client, const ClientAdvertiseOp& op);
   void handle(Client& client, const ClientUnadvertiseOp& op);
 
+  struct LatchedSample {
+    std::uint64_t timestamp_ns{0};
+    std::vector<std::uint8_t> payload;
+    bool present{false};
+  };
+
   const BridgeConfig config_;
   const std::vector<Channel> channels_;
   mutable std::mutex mutex_;
+  std::map<std::uint32_t, LatchedSample> latched_;  // channel id -> latest sample
   std::map<ClientId, Client> clients_;
   ClientId next_client_{1};
   BridgeCounters counters_;
