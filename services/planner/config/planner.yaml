@@ -17,6 +17,8 @@ planner:
                                      # below simulator yaw_follow_min_speed_mps (0.3) so the
                                      # nose keeps its heading
     max_start_speed_mps: 0.3         # from a start this slow and not moving forwards
+    min_forward_command_mps: 0.1     # while the stick asks forwards at least this fast (a
+                                     # centred stick holds still: brake and hover)
 
   safety:                            # hard check of every primitive and of what is published
     vehicle_radius_m: 0.2

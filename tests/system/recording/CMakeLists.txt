@@ -16,3 +16,15 @@ add_test(NAME system.bridge_restarts_in_a_live_mission
                  ${CMAKE_BINARY_DIR})
 set_tests_properties(system.bridge_restarts_in_a_live_mission PROPERTIES
   LABELS system TIMEOUT 240 RESOURCE_LOCK dds)
+
+# Foxglove's own JavaScript client on a live --pilot ros2 mission's bridge: decodes the topics,
+# gets a status reply to bad input, flies the vehicle through /cmd_vel; the packages come from
+# bridge_dds.npm_install (tests/integration/bridge_dds).
+if(TRUSTFLY_NODE_EXE)
+  add_test(NAME system.live_foxglove_client
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_live_foxglove_client.py
+                   ${CMAKE_BINARY_DIR} ${CMAKE_BINARY_DIR}/tests/integration/bridge_dds/npm)
+  set_tests_properties(system.live_foxglove_client PROPERTIES
+    LABELS system TIMEOUT 300 RESOURCE_LOCK dds FIXTURES_REQUIRED bridge_npm
+    SKIP_RETURN_CODE 77)
+endif()

@@ -463,6 +463,29 @@ TEST(PlannerEscape, ParkedInFrontOfAWallItBacksAwaySlowlyNoseHeld) {
   EXPECT_EQ(next.yaw_rad, 0.0);
 }
 
+TEST(PlannerEscape, ACentredStickHoldsStillInsteadOfBackingAway) {
+  // GIVEN the parked vehicle of the test above, but the stick centred (a person let go)
+  const AnalyticForestField field(wallAt(10.0 + 0.25));
+  Planner planner{PlannerConfig{}};
+  PlannerInput in;
+  in.start.state.position_W = {10.0, 0.0, 1.5};
+  in.command = {0.0, 0.0, 0.0};
+  in.field = &field;
+  // WHEN planning THEN it holds still where it is (a hover or a brake), it does not back away
+  const PlanResult r = planner.plan(in);
+  ASSERT_TRUE(r.has_trajectory);
+  EXPECT_NE(r.status.fallback, Fallback::kPrimitivePath) << r.status.message;
+  EXPECT_EQ(r.status.message.find("backing away"), std::string::npos) << r.status.message;
+  EXPECT_NEAR(r.trajectory.evaluate(r.trajectory.endTime(), 0)->x(), 10.0, 0.05);
+  EXPECT_LE(maxSpeedAlong(r.trajectory), 0.05);
+  // AND a slow push forwards (at the threshold) backs away again
+  in.command = {PlannerConfig{}.escape.min_forward_command_mps, 0.0, 0.0};
+  const PlanResult pushed = planner.plan(in);
+  ASSERT_TRUE(pushed.has_trajectory);
+  EXPECT_NE(pushed.status.message.find("backing away"), std::string::npos)
+      << pushed.status.message;
+}
+
 TEST(PlannerEscape, NeverBacksAwayWhileMovingForwards) {
   // GIVEN the same wall approached at 0.2 m/s (slow, but forwards)
   const AnalyticForestField field(wallAt(10.0 + 0.25));

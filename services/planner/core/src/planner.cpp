@@ -786,7 +786,8 @@ PlanResult Planner::plan(const PlannerInput& input) {
     // no brake that passes, flying on along a short plan accelerated towards the obstacle every
     // cycle (unit test: a wall 1.8 m ahead at 1.8 m/s). It is published only when there is no
     // brake at all (the field has no answer along any, or emergency_brake is off).
-    if (buildEscape(relaxed, field, &result.trajectory)) {
+    if (raw.forward_velocity_mps >= config_.escape.min_forward_command_mps &&
+        buildEscape(relaxed, field, &result.trajectory)) {
       result.has_trajectory = true;
       status.fallback = Fallback::kPrimitivePath;
       status.message = "no safe candidate at rest, backing away";

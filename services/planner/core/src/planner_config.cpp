@@ -21,6 +21,7 @@ PlannerConfig plannerConfigFromYaml(const YAML::Node& planner_node) {
   ConfigReader e = r.child("escape");
   e.read("speed_mps", &c.escape.speed_mps, 0.0, 1.0);
   e.read("max_start_speed_mps", &c.escape.max_start_speed_mps, 0.0, 1.0);
+  e.read("min_forward_command_mps", &c.escape.min_forward_command_mps, 0.0, 5.0);
   e.finish();
 
   ConfigReader s = r.child("safety");

@@ -91,6 +91,9 @@ struct SelectionConfig {
 struct EscapeConfig {
   double speed_mps{0.25};           // 0: never back away (brake and wait)
   double max_start_speed_mps{0.3};  // only from a start this slow, not moving forwards
+  // Only while the operator asks to go forwards at least this fast: a centred stick asks to
+  // hold still, and then the vehicle brakes and hovers instead of backing away.
+  double min_forward_command_mps{0.1};
 };
 
 struct PlannerConfig {
