@@ -19,3 +19,13 @@ foreach(_entry ${_cases})
     LABELS integration TIMEOUT ${_timeout} RESOURCE_LOCK experiment_cpu
     ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+
+# `experiment --cluster tcp://...` on a Dask scheduler and two workers, each on a host of its
+# own (network namespaces the test makes and removes; root). About a minute on a 2-core machine
+# at load 4; exit 77 (skipped) without root or `ip netns`.
+add_test(NAME integration.experiment_hosts.ClusterOnHostsMatchesLocalPoolTest
+         COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_hosts.py
+                 ${PROJECT_BINARY_DIR} ClusterOnHostsMatchesLocalPoolTest)
+set_tests_properties(integration.experiment_hosts.ClusterOnHostsMatchesLocalPoolTest PROPERTIES
+  LABELS integration TIMEOUT 240 RESOURCE_LOCK experiment_cpu SKIP_RETURN_CODE 77
+  ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
