@@ -22,7 +22,9 @@ find_program(TRUSTFLY_NPM_EXE npm)
 if(TRUSTFLY_NODE_EXE AND TRUSTFLY_NPM_EXE)
   set(_npm_dir ${CMAKE_CURRENT_BINARY_DIR}/npm)
   add_test(NAME bridge_dds.npm_install
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/npm_install.sh ${TRUSTFLY_NPM_EXE} ${_npm_dir})
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/tools/npm_install.sh ${TRUSTFLY_NPM_EXE} ${_npm_dir}
+                   trustfly-bridge-test-client 100
+                   @foxglove/ws-protocol@0.8.0 @foxglove/rosmsg@5.0.5 @foxglove/rosmsg2-serialization@3.1.0 ws@8.18.0)
   set_tests_properties(bridge_dds.npm_install PROPERTIES
     LABELS integration TIMEOUT 120 FIXTURES_SETUP bridge_npm)
   add_executable(test_bridge_foxglove_js test_bridge_foxglove_js.cpp)

@@ -7,7 +7,9 @@ find_program(TRUSTFLY_NPM_EXE npm)
 if(TRUSTFLY_NODE_EXE AND TRUSTFLY_NPM_EXE)
   set(_npm_dir ${CMAKE_CURRENT_BINARY_DIR}/npm)
   add_test(NAME mcap.npm_install
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/npm_install.sh ${TRUSTFLY_NPM_EXE} ${_npm_dir})
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/tools/npm_install.sh ${TRUSTFLY_NPM_EXE} ${_npm_dir}
+                   trustfly-mcap-test-reader 100
+                   @mcap/core@2.2.2 @foxglove/wasm-zstd@1.0.1 @foxglove/wasm-lz4@1.0.2 @foxglove/rosmsg@5.0.5 @foxglove/rosmsg2-serialization@3.1.0)
   set_tests_properties(mcap.npm_install PROPERTIES
     LABELS integration TIMEOUT 120 FIXTURES_SETUP mcap_npm)
   add_executable(test_mcap_js_reader test_mcap_js_reader.cpp)

@@ -11,7 +11,9 @@ find_program(TRUSTFLY_NPM_EXE npm)
 if(TRUSTFLY_NODE_EXE AND TRUSTFLY_NPM_EXE)
   set(_npm_dir ${CMAKE_CURRENT_BINARY_DIR}/npm)
   add_test(NAME pilot_station.npm_install
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/npm_install.sh ${TRUSTFLY_NPM_EXE} ${_npm_dir})
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/tools/npm_install.sh ${TRUSTFLY_NPM_EXE} ${_npm_dir}
+                   trustfly-pilot-station-test 200
+                   puppeteer-core@25.16.0)
   set_tests_properties(pilot_station.npm_install PROPERTIES
     LABELS system TIMEOUT 240 FIXTURES_SETUP pilot_station_npm)
   add_test(NAME system.pilot_station
