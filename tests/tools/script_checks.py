@@ -1,6 +1,8 @@
 """Helpers of the script-style system tests (exit 0 pass, 1 fail): a failure exception, a check,
-a tolerant JSON read and a bounded wait. Standard library only."""
+a tolerant JSON read, a bounded wait and stopping a child. Standard library only."""
 import json
+import signal
+import subprocess
 import time
 
 
@@ -31,3 +33,16 @@ def wait_for(fn, timeout_s, what):
             return v
         time.sleep(0.1)
     raise Failed(f"timed out after {timeout_s:.0f} s waiting for {what}")
+
+
+def stop(proc, grace_s=30):
+    """Ends a child still running (e.g. a `fly` a failed check left behind): SIGINT, and
+    SIGKILL when it has not exited within grace_s."""
+    if proc.poll() is not None:
+        return
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=grace_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()

@@ -37,7 +37,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(HERE)))
 sys.path.insert(0, os.path.join(ROOT, "tests", "tools"))
-from script_checks import Failed, check, read_json, wait_for  # noqa: E402
+from script_checks import Failed, check, read_json, wait_for, stop  # noqa: E402
 
 TIMEOUT_S = 200        # sim seconds; the test ends the mission itself once the page is done
 BRIDGE_PORT = 28830    # above the default 8765, so a bridge a user runs is left alone
@@ -244,12 +244,7 @@ def main():
         out = None
         return 1
     finally:
-        if fly.poll() is None:
-            fly.send_signal(signal.SIGINT)
-            try:
-                fly.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                fly.kill()
+        stop(fly)
         if out:
             shutil.rmtree(out, ignore_errors=True)
 

@@ -12,12 +12,11 @@ import socket
 import subprocess
 import sys
 import tempfile
-import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(HERE)))
 sys.path.insert(0, os.path.join(ROOT, "tests", "tools"))
-from script_checks import Failed, check, read_json, wait_for  # noqa: E402
+from script_checks import Failed, check, read_json, wait_for, stop  # noqa: E402
 
 TIMEOUT_S = 14
 
@@ -75,12 +74,7 @@ def main():
         print(f"FAIL: {e}")
         return 1
     finally:
-        if fly.poll() is None:
-            fly.send_signal(signal.SIGINT)
-            try:
-                fly.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                fly.kill()
+        stop(fly)
         shutil.rmtree(out, ignore_errors=True)
 
 

@@ -11,7 +11,6 @@ import csv
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -20,7 +19,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(HERE)))
 sys.path.insert(0, os.path.join(ROOT, "tests", "tools"))
-from script_checks import Failed, check, read_json, wait_for  # noqa: E402
+from script_checks import Failed, check, read_json, wait_for, stop  # noqa: E402
 
 TIMEOUT_S = 40           # mission sim time (realtime: about as much wall time)
 CLIENT_TIMEOUT_S = 75
@@ -144,13 +143,7 @@ def main():
         print(f"FAIL: {e}")
         return 1
     finally:
-        if fly.poll() is None:
-            fly.send_signal(signal.SIGINT)
-            try:
-                fly.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                fly.kill()
-                fly.wait()
+        stop(fly)
         log.close()
         shutil.rmtree(out, ignore_errors=True)
 
