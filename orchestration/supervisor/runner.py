@@ -348,7 +348,7 @@ class Supervisor:
 
     def fail_service(self, run, reason, base_code):
         """Marks the service failed for good. A critical one ends the run (base_code + its
-        index); without a non-critical one the mission goes on (None)."""
+        index); for a non-critical one the mission goes on (None)."""
         self.set_state(run, "failed")
         if not run.svc.critical:
             self.say(f"{reason}; not mission-critical: the mission goes on without it")
