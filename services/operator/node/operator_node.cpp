@@ -179,6 +179,9 @@ void OperatorNode::stop() {
   if (thread_.joinable()) {
     thread_.join();
   }
+  // The last command (the centred stick of a quit) reaches the planner before the process
+  // ends: a reliable sample still in flight would be lost with the participant.
+  if (writer_) writer_->waitForAcknowledgments(0.5);
 }
 
 std::string OperatorNode::failure() const {
