@@ -7,6 +7,8 @@ if(NOT EXISTS ${_python})
   return()
 endif()
 # case; TIMEOUT (s)
+# The flights fill both cores: they take the dds lock too, so no timing-sensitive DDS test
+# runs beside them.
 set(_cases "BadOptionsTest\;30" "FailedFlightTest\;90" "ResumeTest\;120"
            "ClusterMatchesLocalPoolTest\;240" "WorkerLossTest\;150")
 foreach(_entry ${_cases})
@@ -16,7 +18,7 @@ foreach(_entry ${_cases})
            COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_cluster.py
                    ${PROJECT_BINARY_DIR} ${_case})
   set_tests_properties(integration.experiment_cluster.${_case} PROPERTIES
-    LABELS integration TIMEOUT ${_timeout} RESOURCE_LOCK experiment_cpu
+    LABELS integration TIMEOUT ${_timeout} RESOURCE_LOCK "experiment_cpu;dds"
     ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
 endforeach()
 
@@ -27,5 +29,5 @@ add_test(NAME integration.experiment_hosts.ClusterOnHostsMatchesLocalPoolTest
          COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_hosts.py
                  ${PROJECT_BINARY_DIR} ClusterOnHostsMatchesLocalPoolTest)
 set_tests_properties(integration.experiment_hosts.ClusterOnHostsMatchesLocalPoolTest PROPERTIES
-  LABELS integration TIMEOUT 240 RESOURCE_LOCK experiment_cpu SKIP_RETURN_CODE 77
+  LABELS integration TIMEOUT 240 RESOURCE_LOCK "experiment_cpu;dds" SKIP_RETURN_CODE 77
   ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")

@@ -15,6 +15,6 @@ foreach(_entry ${_cases})
            COMMAND ${_python} ${CMAKE_CURRENT_SOURCE_DIR}/test_sweep.py ${PROJECT_BINARY_DIR}
                    ${_case})
   set_tests_properties(integration.sweep.${_case} PROPERTIES
-    LABELS integration TIMEOUT ${_timeout} RESOURCE_LOCK experiment_cpu
+    LABELS integration TIMEOUT ${_timeout} RESOURCE_LOCK "experiment_cpu;dds"
     ENVIRONMENT "MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
 endforeach()
