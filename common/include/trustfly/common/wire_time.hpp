@@ -16,8 +16,15 @@ struct WireTime {
 };
 
 // Whole seconds (floor) and the remainder rounded to the nearest nanosecond (carried into sec
-// when it rounds up to 1e9). Finite t within the int32 seconds range.
+// when it rounds up to 1e9). A t the wire cannot carry (outside the int32 seconds range, or not
+// finite) is clamped to the range's ends, NaN to 0, so no conversion is undefined; no flight
+// comes near them.
 inline WireTime splitWireTime(double t_s) {
+  constexpr double kMin = -2147483648.0;
+  constexpr double kMax = 2147483647.0;
+  if (std::isnan(t_s)) t_s = 0.0;
+  if (t_s < kMin) t_s = kMin;
+  if (t_s > kMax) t_s = kMax;
   const double sec = std::floor(t_s);
   long long ns = std::llround((t_s - sec) * 1e9);
   long long s = static_cast<long long>(sec);
@@ -25,6 +32,7 @@ inline WireTime splitWireTime(double t_s) {
     ns -= 1000000000LL;
     ++s;
   }
+  if (s > 2147483647LL) return {2147483647, 999999999u};
   return {static_cast<std::int32_t>(s), static_cast<std::uint32_t>(ns)};
 }
 
