@@ -5,7 +5,7 @@ target_link_libraries(trustfly_test_security_peer PRIVATE trustfly::dds trustfly
 
 trustfly_add_gtest(NAME test_dds_security
   SOURCES test_security.cpp ${CMAKE_CURRENT_SOURCE_DIR}/../dds/shm_address.cpp
-  LIBS trustfly::dds
+  LIBS trustfly::dds trustfly_test_security_material
   LABELS integration
   TIMEOUT 120
   DDS)

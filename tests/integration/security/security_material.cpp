@@ -98,16 +98,21 @@ bool flipByteAt(const std::string& path, const std::string& marker) {
   return true;
 }
 
-RunResult runToEnd(const std::vector<std::string>& args, const EnvOverrides& env,
-                   double timeout_s, const std::string& scratch_dir) {
+std::vector<std::string> childEnvironment(const EnvOverrides& overrides) {
   std::vector<std::string> env_strings;
   for (char** e = environ; *e != nullptr; ++e) {
     const std::string kv(*e);
-    if (env.count(kv.substr(0, kv.find('='))) == 0) env_strings.push_back(kv);
+    if (overrides.count(kv.substr(0, kv.find('='))) == 0) env_strings.push_back(kv);
   }
-  for (const auto& [k, v] : env) {
+  for (const auto& [k, v] : overrides) {
     if (v) env_strings.push_back(k + "=" + *v);
   }
+  return env_strings;
+}
+
+RunResult runToEnd(const std::vector<std::string>& args, const EnvOverrides& env,
+                   double timeout_s, const std::string& scratch_dir) {
+  std::vector<std::string> env_strings = childEnvironment(env);
   std::vector<char*> envp, argv;
   for (auto& s : env_strings) envp.push_back(s.data());
   envp.push_back(nullptr);

@@ -51,6 +51,8 @@ struct RunResult {
   std::string err;
 };
 using EnvOverrides = std::map<std::string, std::optional<std::string>>;  // nullopt: unset
+// This process's environment with the overrides applied, as "KEY=value" strings for a child.
+std::vector<std::string> childEnvironment(const EnvOverrides& overrides);
 RunResult runToEnd(const std::vector<std::string>& args, const EnvOverrides& env,
                    double timeout_s, const std::string& scratch_dir);
 

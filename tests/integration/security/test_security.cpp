@@ -10,6 +10,7 @@
 // The reader lives in this process; publishers are separate processes configured only through
 // the environment (TRUSTFLY_DDS_SECURITY_DIR / TRUSTFLY_DDS_IDENTITY), as the services are.
 #include "../dds/shm_address.hpp"
+#include "security_material.hpp"
 #include "trustfly/dds/endpoint.hpp"
 
 #include <fcntl.h>
@@ -29,13 +30,12 @@
 #include <thread>
 #include <vector>
 
-extern char** environ;
-
 namespace trustfly::dds {
 namespace {
 
 namespace fs = std::filesystem;
-using EnvOverrides = std::map<std::string, std::optional<std::string>>;  // nullopt: unset
+using security_test::childEnvironment;
+using security_test::EnvOverrides;
 
 constexpr const char* kDomain = "61";  // this suite's DDS domain (helper "security": 60-64)
 
@@ -48,14 +48,7 @@ int runScript(const std::vector<std::string>& args) {
 // `output`: a file for the child's stdout and stderr (Fast DDS logs to stdout); empty: inherited.
 pid_t spawn(const std::vector<std::string>& args, const EnvOverrides& overrides,
             const std::string& output = "") {
-  std::vector<std::string> env_strings;
-  for (char** e = environ; *e != nullptr; ++e) {
-    const std::string kv(*e);
-    if (overrides.count(kv.substr(0, kv.find('='))) == 0) env_strings.push_back(kv);
-  }
-  for (const auto& [k, v] : overrides) {
-    if (v) env_strings.push_back(k + "=" + *v);
-  }
+  std::vector<std::string> env_strings = childEnvironment(overrides);
   std::vector<char*> envp, argv;
   for (auto& s : env_strings) envp.push_back(s.data());
   envp.push_back(nullptr);

@@ -1,11 +1,11 @@
-// The DDS Security preflight (trustfly/dds/security_check.hpp, docs/security.md "Preflight"):
-// the material of orchestration/security/make_security.sh passes for every identity; a copy of
-// one identity's folder broken one way at a time is refused with a DdsConfigError that names
-// the file, the identity and the fault: an expired and a not-yet-valid certificate (issued by
-// `openssl ca` with fixed dates), a certificate of another CA, a key of another identity, one
-// byte flipped in the signed text of permissions.p7s and of governance.p7s, a governance signed
-// by another CA. And the participant factory runs the preflight: a Participant on expired
-// material throws DdsConfigError (a service exits 2) before Fast DDS sees the files.
+// Tests of the DDS Security material check (trustfly/dds/security_check.hpp, docs/security.md
+// "Preflight"). The material of orchestration/security/make_security.sh passes for every
+// identity. Each of these faults in a copy of one identity's folder is refused with a
+// DdsConfigError naming the file, the identity and the fault: an expired certificate, a
+// not-yet-valid certificate (both issued by `openssl ca` with fixed dates), a certificate of
+// another CA, a key of another identity, one byte flipped in the signed text of permissions.p7s
+// and of governance.p7s, a governance signed by another CA. A Participant on expired material
+// throws DdsConfigError (a service exits 2), so Fast DDS never reads the files.
 #include "security_material.hpp"
 #include "trustfly/dds/participant.hpp"
 #include "trustfly/dds/security_check.hpp"
